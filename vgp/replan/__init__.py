@@ -1,1 +1,1 @@
-"""vgp.replan"""
+"""Execution monitoring and replanning (paper §2): the loop, the replanner, the plan base."""
