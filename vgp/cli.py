@@ -148,7 +148,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--time-limit", type=float, default=60.0, metavar="S",
                    help="seconds (default 60)")
     s.add_argument("--anytime", action="store_true",
-                   help="gps: keep improving the first plan until the time limit")
+                   help="gps: keep improving the first plan until the time limit (local "
+                   "search on the plan, probes at the rules' 2nd/3rd choices, weighted A*)")
     s.add_argument("-o", "--output", metavar="PLAN", help="write the plan to PLAN")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.set_defaults(func=cmd_solve)
@@ -204,6 +205,12 @@ def _add_optional_commands(sub: Any) -> None:
     else:
         add_observe_parser(sub)
         add_vision_parser(sub)
+    try:
+        from vgp.replan.command import add_replan_parsers
+    except ImportError:
+        pass
+    else:
+        add_replan_parsers(sub)
 
 
 def _add_port_generate_args(p: argparse.ArgumentParser) -> None:

@@ -20,6 +20,8 @@ from vgp.errors import InputError, PlanningError
 from vgp.gps import Policy, Status, Task
 from vgp.gps.engine import plan
 from vgp.gps.from_up import task_from_up
+from vgp.gps.ground import GroundTask, ground, reachable_facts, rebase
+from vgp.gps.task import gc_paused
 from vgp.model.plan import Action
 from vgp.model.problem import ProblemData
 from vgp.model.yamlio import YamlDoc, load_yaml
@@ -185,7 +187,8 @@ def _plan_gps(
     problem: Problem, time_limit: float | None, strategy: str, anytime: bool = False,
     policy: Policy | None = None,
 ) -> Outcome:
-    res = plan(problem.task, strategy, time_limit, policy=policy, anytime=anytime)
+    with gc_paused():  # grounding, search and shortcutting allocate much, free little
+        res = plan(problem.task, strategy, time_limit, policy=policy, anytime=anytime)
     extra: dict[str, Any] = {"strategy": strategy, "generated": res.generated,
                              "decisions": res.decisions}
     if res.status is Status.SOLVED:
@@ -263,3 +266,103 @@ def solve(
             out.status = "error"
             out.message = verdict.describe()
     return out
+
+
+RulesChoice = Path | str | None  # a rule file, "default" (the domain's own, if any) or None
+
+
+class Planner:
+    """A reusable gps planner for one domain: parsed domain, rules and groundings kept.
+
+    Built for replanning: ``plan`` is called again and again with states of one scenario. A
+    grounding is reused when the new problem has the same objects, static facts and action
+    costs and its initial state lies within the grounding's reachable facts (relaxed
+    reachability is monotone, so every action reachable from it is already grounded);
+    otherwise the problem is grounded afresh and cached. No validation here: callers that
+    need it call :func:`vgp.validate.validate` on the plan.
+    """
+
+    def __init__(self, domain_path: str | Path, rules: RulesChoice = "default",
+                 cache_size: int = 4) -> None:
+        from vgp.rules import RulePolicy, load_rules, rules_for_domain
+
+        self.domain_path = Path(domain_path)
+        self._domain = task_from_up(parse_domain(self.domain_path))
+        if isinstance(rules, str) and rules == "default":
+            self.rules_path = rules_for_domain(self.domain_path)
+        else:
+            self.rules_path = None if rules is None else Path(rules)
+        self.policy: RulePolicy | None = None
+        if self.rules_path is not None:
+            self.policy = RulePolicy(load_rules(self.rules_path, self.domain_path))
+        self.cache_size = cache_size
+        # (objects, static facts) -> groundings with their reachable facts, newest last
+        self._cache: dict[Any, list[tuple[GroundTask, frozenset[int]]]] = {}
+        self.reused = 0  # plans that reused a cached grounding
+        self.grounded = 0  # plans that grounded afresh
+
+    def task(self, data: ProblemData) -> Task:
+        """The engine's task for ``data`` (objects checked against the domain's types)."""
+        objects: dict[str, str | None] = {}
+        for type_name, names in data.objects.items():
+            if type_name not in self._domain.type_parents:
+                raise PlanningError(f"type {type_name!r} is not declared in {self.domain_path}")
+            for n in names:
+                objects[n] = type_name
+        d = self._domain
+        return Task(data.name, self.domain_path.stem, d.operators, objects, d.type_parents,
+                    frozenset(data.init), tuple(data.goal), (), data.functions, d.has_costs)
+
+    def ground(self, task: Task, deadline: float | None = None) -> GroundTask:
+        """``task`` grounded, from the cache when a cached grounding covers it."""
+        statics = task.static_predicates()
+        key = (tuple(sorted(task.objects.items(), key=lambda kv: kv[0])),
+               frozenset(a for a in task.init if a[0] in statics))
+        entries = self._cache.get(key, [])
+        for gt, reachable in reversed(entries):
+            got = rebase(gt, task, reachable)
+            if got is not None:
+                self.reused += 1
+                return got
+        gt = ground(task, deadline=deadline)
+        self.grounded += 1
+        entries.append((gt, reachable_facts(gt)))
+        del entries[:-self.cache_size]
+        self._cache[key] = entries
+        if len(self._cache) > self.cache_size:
+            self._cache.pop(next(iter(self._cache)))
+        return gt
+
+    def plan(self, data: ProblemData, time_limit: float | None = None, anytime: bool = False,
+             strategy: str | None = None) -> Outcome:
+        """Plan from ``data``'s initial state to its goal; ``time_s`` covers grounding (or its
+        reuse), search and improvement. Unvalidated: ``valid`` is False, ``extra["validated"]``
+        says so."""
+        start = time.monotonic()
+        task = self.task(data)
+        strategy = strategy or ("dfs" if self.policy is not None else "gbfs")
+        deadline = None if time_limit is None else start + time_limit
+        try:
+            gt = self.ground(task, deadline)
+        except TimeoutError:
+            return Outcome("timeout", "gps", [], None, False, time.monotonic() - start, 0,
+                           message="gave up while grounding", extra={"validated": False})
+        if self.policy is not None:
+            self.policy.firings = dict.fromkeys(self.policy.firings, 0)
+        remaining = None if deadline is None else max(0.0, deadline - time.monotonic())
+        with gc_paused():
+            res = plan(task, strategy, remaining, policy=self.policy, anytime=anytime,
+                       grounded=gt)
+        elapsed = time.monotonic() - start
+        extra: dict[str, Any] = {"strategy": strategy, "generated": res.generated,
+                                 "decisions": res.decisions, "validated": False}
+        if self.policy is not None:
+            extra["rule_firings"] = dict(self.policy.firings)
+        if res.status is Status.SOLVED:
+            extra["first_cost"] = res.first_cost
+            return Outcome("solved", "gps", res.plan, res.cost, False, elapsed, res.nodes,
+                           extra=extra)
+        message = ("search space exhausted: no plan exists" if res.status is Status.UNSOLVABLE
+                   else "gave up at the time or node limit")
+        return Outcome(res.status.value, "gps", [], None, False, elapsed, res.nodes,
+                       message=message, extra=extra)

@@ -1,31 +1,64 @@
-"""Anytime improvement after the first plan: restarting weighted A* with falling weights.
+"""Anytime improvement after the first plan, within the time limit.
 
-Each round searches with f = g + w * h (h: the cost-aware FF estimate) and prunes every node
-whose g already reaches the incumbent's cost, so a round either finds a strictly cheaper plan
-or proves there is none under that bound. Weights fall from greedy towards A* (LAMA's
-schedule); the time limit ends the loop, the best plan so far stands.
+Three phases, all domain-independent, all bounded by the incumbent:
+
+1. Iterated local search over the plan (:mod:`vgp.gps.improve`): units of the plan are
+   deleted, moved, and have objects swapped or renamed, each rewrite repaired and replayed
+   on the engine's own states; local optima are left by seeded random rewrites. It stops
+   after ``patience`` kicks in a row that found nothing cheaper, at the evaluation budget or
+   at the deadline; then again with stopovers added (a carry split in two through an
+   intermediate object), a wider and costlier neighbourhood.
+2. Limited-discrepancy probes (:mod:`vgp.gps.lds`): plans that follow the policy's 2nd or
+   3rd goal choice at one state of the incumbent (its costliest steps first) and the
+   policy's first choices after it, each polished by a short local search; a cheaper one
+   becomes the incumbent and the probes start again from it.
+3. With time left, restarting weighted A* with falling weights (LAMA's schedule): each round
+   prunes every node whose g reaches the incumbent's cost, so it finds a strictly cheaper plan
+   or proves there is none under that bound; the w = 1 round proves the incumbent optimal when
+   the estimate is admissible.
+
+Deterministic: phases 1 and 2 depend only on the plan, the policy, ``seed`` and ``budget``
+(rewrite evaluations); the clock only decides where they are cut, so under a tight time
+limit the plan can depend on the load. Stable results: give a ``budget`` the time limit
+does not reach — the run then ends at the budget, the same plan whatever the load, and the
+clock-bounded phase 3 is skipped (on small tasks phases 1-2 may end first; a phase-3 round
+then either finishes, with the same result under any load, or is cut and changes nothing).
 """
 
 from __future__ import annotations
 
 import heapq
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from vgp.gps.ground import GroundTask
 from vgp.gps.heuristics import INF, h_add, h_ff
+from vgp.gps.improve import (
+    Neighbourhood,
+    Repairer,
+    SearchStats,
+    iterated_local_search,
+    plan_cost,
+    shortcut,
+)
+from vgp.gps.lds import probes
+from vgp.gps.policy import Policy
 from vgp.gps.search import applicable
 
 WEIGHTS = (5.0, 3.0, 2.0, 1.5, 1.0)
+STOPOVERS = 6  # units a stopover's other half may move (phases 1b and 2)
 
 
 @dataclass
 class Improvement:
     steps: list[int]
     cost: int
-    rounds: int  # rounds that finished (found a better plan or proved none under the bound)
-    nodes: int
+    rounds: int  # weighted A* rounds that finished (a cheaper plan, or none under the bound)
+    nodes: int  # weighted A* expansions
     optimal_under_h: bool = False  # the w = 1 round finished: optimal if h never overestimates
+    local: SearchStats = field(default_factory=SearchStats)
+    probes: int = 0  # plans departing from the incumbent at one of the policy's choices
+    probes_kept: int = 0  # ... that became the incumbent
 
 
 def _cost(gt: GroundTask, i: int) -> int:
@@ -60,6 +93,8 @@ def weighted_astar(
             return steps, nodes, True
         nodes += 1
         for a in applicable(gt, s):
+            if time.monotonic() > deadline:  # one expansion can take long on big tasks
+                return None, nodes, False
             g2 = g + _cost(gt, a)
             if g2 >= bound:
                 continue
@@ -78,18 +113,56 @@ def weighted_astar(
 
 
 def improve(
-    gt: GroundTask, steps: list[int], deadline: float, weights: tuple[float, ...] = WEIGHTS
+    gt: GroundTask, steps: list[int], deadline: float, weights: tuple[float, ...] = WEIGHTS,
+    budget: int | None = None, seed: int = 0, patience: int = 300,
+    policy: Policy | None = None, probe_patience: int = 30,
 ) -> Improvement:
-    best = Improvement(list(steps), sum(_cost(gt, i) for i in steps), 0, 0)
+    """A plan no costlier than ``steps``, found by the deadline (see the module docstring)."""
+    stats = SearchStats()
+    rp = Repairer(gt)
+    found = iterated_local_search(gt, steps, deadline, budget, seed=seed, patience=patience,
+                                  repairer=rp, stats=stats)
+    # Once the plain rewrites are exhausted, stopovers too (a costlier neighbourhood: every
+    # object of a type is a candidate stopover, so it waits until the cheap moves stall).
+    wide = Neighbourhood(stopovers=STOPOVERS)
+    if not (budget is not None and stats.evaluations >= budget) and time.monotonic() < deadline:
+        found = iterated_local_search(gt, found, deadline, budget, seed=seed, patience=patience,
+                                      nb=wide, repairer=rp, stats=stats)
+    best = Improvement(found, plan_cost(gt, found), 0, 0, local=stats)
+
+    def spent() -> bool:
+        return (budget is not None and stats.evaluations >= budget) or (
+            time.monotonic() > deadline)
+
+    # Phase 2: probes departing from the incumbent at the policy's 2nd/3rd goal choices,
+    # each polished by a short local search; a cheaper one becomes the incumbent.
+    improved = True
+    while improved and not spent():
+        improved = False
+        for probe in probes(gt, best.steps, policy, deadline):
+            best.probes += 1
+            polished = iterated_local_search(
+                gt, shortcut(gt, probe, deadline), deadline, budget, seed=seed + best.probes,
+                patience=probe_patience, nb=wide, repairer=rp, stats=stats)
+            cost = plan_cost(gt, polished)
+            if cost < best.cost:
+                best.steps, best.cost = polished, cost
+                best.probes_kept += 1
+                improved = True
+                break
+            if spent():
+                break
+    if budget is not None and stats.evaluations >= budget:
+        return best  # a budgeted run stays load-independent: no clock-bounded phase after it
     for w in weights:
-        found, nodes, finished = weighted_astar(gt, w, best.cost, deadline)
+        got, nodes, finished = weighted_astar(gt, w, best.cost, deadline)
         best.nodes += nodes
         if not finished:
             break
         best.rounds += 1
-        if found is not None:
-            best.steps = found
-            best.cost = sum(_cost(gt, i) for i in found)
+        if got is not None:
+            best.steps = got
+            best.cost = plan_cost(gt, got)
         if w == 1.0:
             best.optimal_under_h = True
     return best

@@ -7,12 +7,14 @@ static predicates where they are decided now.
 
 from __future__ import annotations
 
+import dataclasses
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from vgp.errors import PlanningError
-from vgp.gps.task import Atom, Operator, Pattern, Task, is_var, substitute
+from vgp.gps.task import Atom, Operator, Pattern, Task, gc_paused, is_var
 
 
 @dataclass(frozen=True)
@@ -42,8 +44,10 @@ class GroundTask:
     by_pre: dict[int, list[int]] = field(default_factory=dict)  # fact -> actions needing it
     no_pre: list[int] = field(default_factory=list)  # actions with no positive precondition
     pre_count: list[int] = field(default_factory=list)  # positive preconditions per action
+    cache: dict[str, Any] = field(default_factory=dict, repr=False)  # derived tables
 
     def index(self) -> None:
+        self.cache = {}
         self.achievers = {}
         self.deleters = {}
         self.by_pre = {}
@@ -89,74 +93,143 @@ class _Index:
         return True
 
 
-def _join(
-    task: Task,
-    op: Operator,
-    pres: list[Pattern],
-    index: dict[str, _Index],
-    typed: dict[str, frozenset[str]],
-) -> Iterator[dict[str, str]]:
-    variables = op.variables
+Slot = tuple[int, str]  # (parameter index, "") for a variable, (-1, constant) for a constant
 
-    def consistent(b: dict[str, str]) -> bool:
-        for x, y in op.neq:
-            if b.get(x, x) == b.get(y, y) and (not is_var(b.get(x, x))):
-                return False
-        for x, y in op.eq:
-            bx, by = b.get(x, x), b.get(y, y)
-            if not is_var(bx) and not is_var(by) and bx != by:
-                return False
-        return True
 
-    def rec(i: int, b: dict[str, str]) -> Iterator[dict[str, str]]:
-        if i == len(pres):
-            free = [v for v in variables if v not in b]
-            yield from enumerate_free(free, 0, b)
+def _slots(pattern: Pattern, var_index: dict[str, int]) -> tuple[Slot, ...]:
+    return tuple((var_index[t], "") if is_var(t) else (-1, t) for t in pattern[1:])
+
+
+def _builder(pred: str, slots: tuple[Slot, ...]) -> Callable[[tuple[str, ...]], Atom]:
+    """A function from an operator's argument tuple to the ground atom of one pattern."""
+    if all(i >= 0 for i, _ in slots):
+        idx = [i for i, _ in slots]
+        if len(idx) == 0:
+            atom: Atom = (pred,)
+            return lambda args: atom
+        if len(idx) == 1:
+            (i0,) = idx
+            return lambda args: (pred, args[i0])
+        if len(idx) == 2:
+            i0, i1 = idx
+            return lambda args: (pred, args[i0], args[i1])
+    return lambda args: (pred, *(args[i] if i >= 0 else c for i, c in slots))
+
+
+class _Op:
+    """One operator compiled for the join: parameters by index, join order and checks fixed."""
+
+    def __init__(self, task: Task, op: Operator, statics: frozenset[str]) -> None:
+        self.op = op
+        self.n = len(op.params)
+        vi = {v: i for i, (v, _) in enumerate(op.params)}
+        self.typed = [frozenset(task.objects_of(t)) for _, t in op.params]
+        self.sorted_typed = [sorted(t) for t in self.typed]
+        pres = _order(op.pre, statics)
+        bound: set[int] = set()
+        # Per join step: predicate, a (position, constant-or-bound-parameter) key to look up,
+        # the other checks, the parameters it binds, and the (in)equalities then decidable.
+        self.steps: list[tuple[str, int, Slot, list[tuple[int, Slot]], list[tuple[int, int]],
+                               list[tuple[Slot, Slot, bool]]]] = []
+        pairs = [(a, b, False) for a, b in op.neq] + [(a, b, True) for a, b in op.eq]
+        slot_pairs = [(self._slot(a, vi), self._slot(b, vi), same) for a, b, same in pairs]
+        pending = list(slot_pairs)
+        for pat in pres:
+            slots = _slots(pat, vi)
+            key_pos, key = -1, (-1, "")
+            checks: list[tuple[int, Slot]] = []
+            binds: list[tuple[int, int]] = []
+            newly: set[int] = set()
+            for pos, sl in enumerate(slots):
+                fixed = sl[0] < 0 or sl[0] in bound
+                if fixed and key_pos < 0:
+                    key_pos, key = pos, sl
+                elif fixed or sl[0] in newly:
+                    checks.append((pos, sl))
+                else:
+                    binds.append((pos, sl[0]))
+                    newly.add(sl[0])
+            bound |= newly
+            ready = [pr for pr in pending if self._decidable(pr, bound)]
+            pending = [pr for pr in pending if pr not in ready]
+            self.steps.append((pat[0], key_pos, key, checks, binds, ready))
+        self.free = [i for i in range(self.n) if i not in bound]
+        self.free_checks: list[list[tuple[Slot, Slot, bool]]] = []
+        for i in self.free:
+            bound.add(i)
+            ready = [pr for pr in pending if self._decidable(pr, bound)]
+            pending = [pr for pr in pending if pr not in ready]
+            self.free_checks.append(ready)
+        self.unchecked = pending  # constants only: decided once, for every binding
+        self.static_neg = [_builder(n[0], _slots(n, vi)) for n in op.neg if n[0] in statics]
+        self.preds = {p[0] for p in op.pre}
+        self.adds = [_builder(p[0], _slots(p, vi)) for p in op.add]
+
+    @staticmethod
+    def _slot(t: str, vi: dict[str, int]) -> Slot:
+        return (vi[t], "") if is_var(t) else (-1, t)
+
+    @staticmethod
+    def _decidable(pr: tuple[Slot, Slot, bool], bound: set[int]) -> bool:
+        return all(sl[0] < 0 or sl[0] in bound for sl in pr[:2])
+
+    def bindings(self, index: dict[str, _Index]) -> Iterator[tuple[str, ...]]:
+        vals: list[str] = [""] * self.n
+        steps, nsteps = self.steps, len(self.steps)
+        typed = self.typed
+
+        def val(sl: Slot) -> str:
+            return vals[sl[0]] if sl[0] >= 0 else sl[1]
+
+        def ok(pairs: list[tuple[Slot, Slot, bool]]) -> bool:
+            if len(pairs) == 1:  # the common case: one (in)equality of two parameters
+                (a, b, same), = pairs
+                if a[0] >= 0 and b[0] >= 0:
+                    return (vals[a[0]] == vals[b[0]]) == same
+            return all((val(a) == val(b)) == same for a, b, same in pairs)
+
+        if not ok(self.unchecked):
             return
-        pat = pres[i]
-        idx = index.get(pat[0])
-        if idx is None:
-            return
-        cands = idx.all
-        for pos, t in enumerate(pat[1:]):
-            val = b.get(t, t) if is_var(t) else t
-            if not is_var(val):
-                cands = idx.by_pos.get((pos, val), [])
-                break
-        for args in cands:
-            nb = b
-            ok = True
-            for t, v in zip(pat[1:], args, strict=True):
-                if is_var(t):
-                    cur = nb.get(t)
-                    if cur is None:
-                        if v not in typed[t]:
-                            ok = False
-                            break
-                        if nb is b:
-                            nb = dict(b)
-                        nb[t] = v
-                    elif cur != v:
-                        ok = False
+
+        def rec(k: int) -> Iterator[tuple[str, ...]]:
+            if k == nsteps:
+                yield from free(0)
+                return
+            pred, key_pos, key, checks, binds, ready = steps[k]
+            idx = index.get(pred)
+            if idx is None:
+                return
+            cands = idx.all if key_pos < 0 else idx.by_pos.get((key_pos, val(key)), ())
+            for args in cands:
+                good = True
+                for pos, i in binds:
+                    v = args[pos]
+                    if v not in typed[i]:
+                        good = False
                         break
-                elif t != v:
-                    ok = False
-                    break
-            if ok and consistent(nb):
-                yield from rec(i + 1, nb)
+                    vals[i] = v
+                if not good:
+                    continue
+                if checks and any(args[pos] != val(sl) for pos, sl in checks):
+                    continue
+                if ready and not ok(ready):
+                    continue
+                yield from rec(k + 1)
 
-    def enumerate_free(free: list[str], j: int, b: dict[str, str]) -> Iterator[dict[str, str]]:
-        if j == len(free):
-            yield b
-            return
-        v = free[j]
-        for o in sorted(typed[v]):
-            nb = dict(b)
-            nb[v] = o
-            if consistent(nb):
-                yield from enumerate_free(free, j + 1, nb)
+        free_vars, free_checks, sorted_typed = self.free, self.free_checks, self.sorted_typed
+        nfree = len(free_vars)
 
-    yield from rec(0, {})
+        def free(j: int) -> Iterator[tuple[str, ...]]:
+            if j == nfree:
+                yield tuple(vals)
+                return
+            i, ready = free_vars[j], free_checks[j]
+            for o in sorted_typed[i]:
+                vals[i] = o
+                if not ready or ok(ready):
+                    yield from free(j + 1)
+
+        yield from rec(0)
 
 
 def _order(pres: tuple[Pattern, ...], statics: frozenset[str]) -> list[Pattern]:
@@ -178,33 +251,49 @@ def _order(pres: tuple[Pattern, ...], statics: frozenset[str]) -> list[Pattern]:
 
 def ground(task: Task, max_actions: int = 2_000_000, deadline: float | None = None) -> GroundTask:
     """Ground ``task``; raise :class:`PlanningError` beyond ``max_actions`` ground actions."""
+    with gc_paused():
+        return _ground(task, max_actions, deadline)
+
+
+def _ground(task: Task, max_actions: int, deadline: float | None) -> GroundTask:
     statics = task.static_predicates()
     index: dict[str, _Index] = {}
     for a in task.init:
         index.setdefault(a[0], _Index()).add(a[1:])
     static_facts = {a for a in task.init if a[0] in statics}
-    ops = []
-    for op in task.operators:
-        typed = {v: frozenset(task.objects_of(t)) for v, t in op.params}
-        ops.append((op, typed, _order(op.pre, statics)))
-    grounded: dict[tuple[str, tuple[str, ...]], tuple[Operator, dict[str, str]]] = {}
+    ops = [_Op(task, op, statics) for op in task.operators]
+    grounded: dict[tuple[str, tuple[str, ...]], _Op] = {}
+    # An operator is joined again only when a predicate it needs has new facts.
+    version: dict[str, int] = {}
+    seen_at: list[int] = [-1] * len(ops)
+    clock = 0
     changed = True
     while changed:
         changed = False
-        for op, typed, pres in ops:
+        for k, cop in enumerate(ops):
+            last = max((version.get(p, 0) for p in cop.preds), default=0)
+            if seen_at[k] >= last:
+                continue
+            seen_at[k] = clock
+            name = cop.op.name
+            adds = cop.adds
             new_facts: list[Atom] = []
-            for b in _join(task, op, pres, index, typed):
-                key = (op.name, tuple(b[v] for v in op.variables))
+            static_neg = cop.static_neg
+            for args in cop.bindings(index):
+                key = (name, args)
                 if key in grounded:
                     continue
-                if any(substitute(n, b) in static_facts for n in op.neg if n[0] in statics):
+                if static_neg and any(b(args) in static_facts for b in static_neg):
                     continue
-                grounded[key] = (op, b)
+                grounded[key] = cop
                 if len(grounded) > max_actions:
                     raise PlanningError(f"grounding exceeds {max_actions} actions")
-                new_facts.extend(substitute(p, b) for p in op.add)
+                for b in adds:
+                    new_facts.append(b(args))
             for f in new_facts:
                 if index.setdefault(f[0], _Index()).add(f[1:]):
+                    clock += 1
+                    version[f[0]] = clock
                     changed = True
             if deadline is not None and time.monotonic() > deadline:
                 raise TimeoutError("grounding")
@@ -218,13 +307,40 @@ def ground(task: Task, max_actions: int = 2_000_000, deadline: float | None = No
             facts.append(a)
         return i
 
+    builders: dict[str, tuple[list[Callable[[tuple[str, ...]], Atom]], ...]] = {}
+    cost_of: dict[str, Callable[[tuple[str, ...]], int]] = {}
+    for cop in ops:
+        op = cop.op
+        vi = {v: i for i, (v, _) in enumerate(op.params)}
+
+        def build(pats: tuple[Pattern, ...], vi: dict[str, int] = vi) -> list[
+                Callable[[tuple[str, ...]], Atom]]:
+            return [_builder(p[0], _slots(p, vi)) for p in pats if p[0] not in statics]
+
+        builders[op.name] = (build(op.pre), build(op.neg), build(op.add),
+                             [_builder(p[0], _slots(p, vi)) for p in op.delete])
+        cost_of[op.name] = _cost_function(task, op, vi)
     actions: list[GroundAction] = []
-    for (name, args), (op, b) in sorted(grounded.items()):
-        pre = frozenset(fid(substitute(p, b)) for p in op.pre if p[0] not in statics)
-        neg = frozenset(fid(substitute(p, b)) for p in op.neg if p[0] not in statics)
-        add = frozenset(fid(substitute(p, b)) for p in op.add)
-        delete = frozenset(fid(substitute(p, b)) for p in op.delete) - add
-        actions.append(GroundAction(name, args, pre, neg, add, delete, task.action_cost(op, b)))
+    # Equal fact sets are shared: most actions' sets recur (an arm move's precondition is
+    # that of every move from the same cell), and building them dominates this loop.
+    sets: dict[tuple[int, ...], frozenset[int]] = {}
+
+    def fset(ids: list[int]) -> frozenset[int]:
+        key = tuple(ids)
+        got = sets.get(key)
+        if got is None:
+            got = sets[key] = frozenset(ids)
+        return got
+
+    for name, args in sorted(grounded):
+        bpre, bneg, badd, bdel = builders[name]
+        pre = fset([fid(b(args)) for b in bpre])
+        neg = fset([fid(b(args)) for b in bneg])
+        add = fset([fid(b(args)) for b in badd])
+        delete = fset([fid(b(args)) for b in bdel])
+        if delete & add:
+            delete = delete - add
+        actions.append(GroundAction(name, args, pre, neg, add, delete, cost_of[name](args)))
     init = frozenset(fid(a) for a in task.init if a[0] not in statics)
     # A false static goal keeps its own fact id: no action adds it, so it is unreachable.
     goal = frozenset(fid(g) for g in task.goal if g[0] not in statics or g not in task.init)
@@ -232,3 +348,107 @@ def ground(task: Task, max_actions: int = 2_000_000, deadline: float | None = No
     gt = GroundTask(task, facts, fact_id, actions, init, goal, goal_neg)
     gt.index()
     return gt
+
+
+def _cost_function(
+    task: Task, op: Operator, vi: dict[str, int]
+) -> Callable[[tuple[str, ...]], int]:
+    if isinstance(op.cost, int):
+        c = op.cost
+        return lambda args: c
+    functions = task.functions
+    fname, *terms = op.cost
+    slots = _slots((fname, *terms), vi)
+
+    def cost(args: tuple[str, ...]) -> int:
+        key = (fname, tuple(args[i] if i >= 0 else c for i, c in slots))
+        try:
+            return round(functions[key])
+        except KeyError:
+            raise PlanningError(
+                f"function value {fname}{key[1]} is not defined (action {op.name})"
+            ) from None
+    return cost
+
+
+def reachable_facts(gt: GroundTask) -> frozenset[int]:
+    """The facts of the relaxed reachability fixpoint: the initial ones and every add effect."""
+    out = set(gt.init)
+    for a in gt.actions:
+        out |= a.add
+    return frozenset(out)
+
+
+def rebase(
+    gt: GroundTask, task: Task, reachable: frozenset[int] | None = None
+) -> GroundTask | None:
+    """``gt``'s grounding for ``task`` (same operators, objects, statics and action costs;
+    another initial state or goal), or None when ``task`` must be grounded afresh.
+
+    Relaxed reachability is monotone: when every fact of the new initial state was reachable
+    in ``gt``, what is reachable from it is a subset, so ``gt``'s actions cover it (a few
+    more actions than needed only widen the search's fallback, never its soundness).
+    """
+    old = gt.task
+    if task.operators != old.operators or task.objects != old.objects:
+        return None
+    statics = old.static_predicates()
+    if task.has_costs != old.has_costs or task.static_predicates() != statics:
+        return None
+    if {a for a in task.init if a[0] in statics} != {a for a in old.init if a[0] in statics}:
+        return None
+    if not same_costs(gt, task):
+        return None
+    reachable = reachable_facts(gt) if reachable is None else reachable
+    fact_id = gt.fact_id
+    init: set[int] = set()
+    for a in task.init:
+        if a[0] in statics:
+            continue
+        f = fact_id.get(a)
+        if f is None or f not in reachable:
+            return None
+        init.add(f)
+    goal: set[int] = set()
+    for g in task.goal:
+        if g[0] in statics and g in task.init:
+            continue
+        f = fact_id.get(g)
+        if f is None:
+            return None
+        goal.add(f)
+    goal_neg: set[int] = set()
+    for g in task.goal_neg:
+        f = fact_id.get(g)
+        if f is None:
+            return None
+        goal_neg.add(f)
+    return dataclasses.replace(gt, task=task, init=frozenset(init), goal=frozenset(goal),
+                               goal_neg=frozenset(goal_neg))
+
+
+def same_costs(gt: GroundTask, task: Task) -> bool:
+    """Whether ``task``'s action costs equal those ``gt`` was grounded with."""
+    old, new = gt.task.functions, task.functions
+    if new is old or not any(not isinstance(op.cost, int) for op in task.operators):
+        return True
+    if same_mapping(old, new):
+        return True
+    ops = {op.name: op for op in task.operators}
+    for a in gt.actions:  # exact, one lookup per action: still far cheaper than grounding
+        op = ops[a.name]
+        if isinstance(op.cost, int):
+            continue
+        try:
+            if task.action_cost(op, dict(zip(op.variables, a.args, strict=True))) != a.cost:
+                return False
+        except PlanningError:
+            return False
+    return True
+
+
+def same_mapping(a: Mapping[Any, float], b: Mapping[Any, float]) -> bool:
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a == b
+    # A computed table (e.g. a board's distances) built from equal inputs gives equal values.
+    return type(a) is type(b) and hasattr(a, "__dict__") and vars(a) == vars(b)

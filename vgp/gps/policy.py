@@ -9,6 +9,7 @@ such policy. Whatever a policy answers, every plan is still checked by the valid
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -35,6 +36,14 @@ class Context:
     goal: Goal | None = None  # the goal being decided for (set before apply_first)
     counts: dict[str, int] = field(default_factory=dict)  # decisions taken, by kind
     memo: dict[int, tuple[float, int]] = field(default_factory=dict)  # per-state estimates
+    estimate_fn: Callable[[], Relaxed] | None = None  # computes ``relaxed`` on first use
+
+    def estimate(self) -> Relaxed | None:
+        """The h_add estimate of the state: ``relaxed``, computed now if it is lazy."""
+        if self.relaxed is None and self.estimate_fn is not None:
+            self.relaxed = self.estimate_fn()
+            self.estimate_fn = None
+        return self.relaxed
 
     def atom(self, goal: Goal) -> tuple[Atom, bool]:
         f, positive = goal_fact(goal)
@@ -52,7 +61,9 @@ class Policy(Protocol):
     """Orders and filters the candidates at each choice point.
 
     A policy may set ``needs_estimate = False`` when it decides without the h_add estimate;
-    depth-first search then skips computing it.
+    depth-first search then skips computing it. With ``lazy_estimate = True`` depth-first
+    search computes it only when the policy asks (``Context.estimate``), and so no longer
+    prunes the states where it proves the goal unreachable.
     """
 
     def goals(self, ctx: Context, candidates: list[Goal]) -> list[Goal]: ...
@@ -75,19 +86,19 @@ class EstimatePolicy:
     """
 
     def goals(self, ctx: Context, candidates: list[Goal]) -> list[Goal]:
-        rx = ctx.relaxed
+        rx = ctx.estimate() if len(candidates) > 1 else None
         if rx is None:
             return candidates
         return sorted(candidates, key=lambda g: rx.cost.get(goal_fact(g)[0], INF) if g >= 0 else 0)
 
     def operators(self, ctx: Context, goal: Goal, candidates: list[str]) -> list[str]:
-        if ctx.relaxed is None:
+        if len(candidates) <= 1 or ctx.estimate() is None:
             return candidates
         best = self._estimate_achievers(ctx, goal)
         return sorted(candidates, key=lambda n: best.get(n, (INF, 0)))
 
     def bindings(self, ctx: Context, goal: Goal, operator: str, candidates: list[int]) -> list[int]:
-        if ctx.relaxed is None:
+        if len(candidates) <= 1 or ctx.estimate() is None:
             return candidates
         if any(i not in ctx.memo for i in candidates):
             self._estimate_achievers(ctx, goal)

@@ -18,14 +18,16 @@ Both remember visited states, fall back to every applicable action after the pre
 from __future__ import annotations
 
 import heapq
+import itertools
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from enum import Enum
 
 from vgp.gps.ground import GroundTask
-from vgp.gps.heuristics import INF, Relaxed, h_add, relaxed_plan
+from vgp.gps.heuristics import INF, Relaxed, h_add, h_add_costs, relaxed_plan
 from vgp.gps.policy import Context, EstimatePolicy, Goal, Policy, goal_fact
+from vgp.gps.task import gc_paused
 from vgp.model.plan import Action
 
 
@@ -74,19 +76,22 @@ def means_ends(ctx: Context, policy: Policy) -> list[int]:
     visited: set[Goal] = set()
     counts = ctx.counts
 
+    grouped: dict[Goal, dict[str, list[int]]] = gt.cache.setdefault("achievers-by-op", {})
+
     def achieve(goal: Goal, stack: tuple[Goal, ...]) -> None:
-        f, positive = goal_fact(goal)
-        cands = gt.achievers.get(f, []) if positive else gt.deleters.get(f, [])
-        if not cands:
+        by_op = grouped.get(goal)
+        if by_op is None:  # the goal's achievers by operator: static, grouped once per task
+            f, positive = goal_fact(goal)
+            by_op = grouped[goal] = {}
+            for i in gt.achievers.get(f, []) if positive else gt.deleters.get(f, []):
+                by_op.setdefault(actions[i].name, []).append(i)
+        if not by_op:
             return
-        by_op: dict[str, list[int]] = {}
-        for i in cands:
-            by_op.setdefault(actions[i].name, []).append(i)
         ctx.stack = stack
         ordered: list[int] = []
         for op in policy.operators(ctx, goal, list(by_op)):
             counts["operator"] = counts.get("operator", 0) + 1
-            ordered.extend(policy.bindings(ctx, goal, op, by_op[op]))
+            ordered.extend(policy.bindings(ctx, goal, op, list(by_op[op])))
         counts["bindings"] = counts.get("bindings", 0) + len(ordered)
         for i in ordered:  # the policy's first choice that is not a goal loop
             a = actions[i]
@@ -123,16 +128,44 @@ def means_ends(ctx: Context, policy: Policy) -> list[int]:
 
 
 def applicable(gt: GroundTask, state: frozenset[int]) -> Iterator[int]:
-    seen: set[int] = set()
+    """The actions applicable in ``state``: those without preconditions, then the others in
+    the order of their first precondition in ``state``'s iteration (and of the action in that
+    fact's ``by_pre`` list) — the order callers' tie-breaks depend on."""
+    actions = gt.actions
     for i in gt.no_pre:
-        if not (gt.actions[i].neg & state):
+        if not (actions[i].neg & state):
             yield i
+    trigger, pos = _triggers(gt)
+    found: list[int] = []
     for f in state:
-        for i in gt.by_pre.get(f, ()):
-            if i not in seen:
-                seen.add(i)
-                if gt.applicable(state, i):
-                    yield i
+        for i in trigger[f]:
+            a = actions[i]
+            if a.pre <= state and not (a.neg & state):
+                found.append(i)
+    if len(found) > 1:
+        rank = {f: k for k, f in enumerate(state)}
+        found.sort(key=lambda i: min((rank[p], pos[(p, i)]) for p in actions[i].pre))
+    yield from found
+
+
+def _triggers(gt: GroundTask) -> tuple[list[tuple[int, ...]], dict[tuple[int, int], int]]:
+    """Each action listed under one precondition only, the one needed by the fewest actions:
+    a state's applicable actions are then found by testing few candidates (8x8 boards: about
+    a fifth), not every action sharing a fact with the state. Also each action's position in
+    each of its preconditions' ``by_pre`` lists, to restore the order."""
+    cached = gt.cache.get("triggers")
+    if cached is None:
+        trigger: list[list[int]] = [[] for _ in gt.facts]
+        pos: dict[tuple[int, int], int] = {}
+        for f, acts in gt.by_pre.items():
+            for k, i in enumerate(acts):
+                pos[(f, i)] = k
+        for i, a in enumerate(gt.actions):
+            if a.pre:
+                t = min(a.pre, key=lambda f: (len(gt.by_pre[f]), f))
+                trigger[t].append(i)
+        cached = gt.cache["triggers"] = ([tuple(t) for t in trigger], pos)
+    return cached
 
 
 def plan_of(gt: GroundTask, steps: list[int]) -> tuple[list[Action], int]:
@@ -160,6 +193,11 @@ def _extract(
 
 def gbfs(gt: GroundTask, policy: Policy | None = None, limits: Limits = Limits()) -> SearchResult:
     """Lazy greedy best-first search on h_FF, preferred successors from the means-ends descent."""
+    with gc_paused():
+        return _gbfs(gt, policy, limits)
+
+
+def _gbfs(gt: GroundTask, policy: Policy | None, limits: Limits) -> SearchResult:
     policy = policy or EstimatePolicy()
     start_t = time.monotonic()
     deadline = limits.deadline(start_t)
@@ -231,6 +269,13 @@ def dfs(
     use_estimate: bool = True,
 ) -> SearchResult:
     """Depth-first search with backtracking in the policy's order; first plan found."""
+    with gc_paused():
+        return _dfs(gt, policy, limits, use_estimate)
+
+
+def _dfs(
+    gt: GroundTask, policy: Policy | None, limits: Limits, use_estimate: bool
+) -> SearchResult:
     policy = policy or EstimatePolicy()
     start_t = time.monotonic()
     deadline = limits.deadline(start_t)
@@ -239,17 +284,30 @@ def dfs(
     stack: list[tuple[frozenset[int], Iterator[int]]] = []
     nodes = generated = 0
 
+    lazy = use_estimate and getattr(policy, "lazy_estimate", False)
+
     def successors(state: frozenset[int]) -> Iterator[int]:
-        rx: Relaxed | None = h_add(gt, state) if use_estimate else None
+        rx: Relaxed | None = h_add(gt, state) if use_estimate and not lazy else None
         if rx is not None and rx.of(gt.goal) == INF:
             return
-        ctx = Context(gt, state, rx, counts=counts)
+        ctx = Context(gt, state, rx, counts=counts,
+                      estimate_fn=(lambda: h_add_costs(gt, state)) if lazy else None)
         preferred = means_ends(ctx, policy)
-        yield from preferred
+        if not preferred and lazy and _dead_end(ctx):
+            return
         pref = set(preferred)
-        for j in applicable(gt, state):
-            if j not in pref:
-                yield j
+        for n, j in enumerate(itertools.chain(preferred, (
+                i for i in applicable(gt, state) if i not in pref))):
+            # Lazily, a dead end is detected when the search comes back to the state for
+            # a second successor: free along the rules' greedy path, and a dead region is
+            # still left after one descent instead of being searched.
+            if n == 1 and lazy and _dead_end(ctx):
+                return
+            yield j
+
+    def _dead_end(ctx: Context) -> bool:
+        rx = ctx.estimate()
+        return rx is not None and rx.of(gt.goal) == INF
 
     if gt.is_goal(gt.init):
         return SearchResult(Status.SOLVED, [], [], 0, 0, 0, time.monotonic() - start_t, counts)

@@ -7,7 +7,9 @@ a scenario, so large boards need no PDDL text round trip.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+import contextlib
+import gc
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 
 from vgp.errors import PlanningError
@@ -103,3 +105,17 @@ def substitute(pattern: Pattern, binding: Mapping[str, str]) -> Atom:
 
 def atoms_text(atoms: Iterable[Atom]) -> str:
     return " ".join("(" + " ".join(a) + ")" for a in atoms)
+
+
+@contextlib.contextmanager
+def gc_paused() -> Iterator[None]:
+    """The cyclic garbage collector off for a burst of allocation (grounding, search): those
+    make many small acyclic objects, and the collector's passes over them cost about twice
+    the work itself (8x8 boards: grounding 90 ms -> 31 ms). Reference counting still frees."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()

@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 
-from vgp.gps.ground import GroundTask
+from vgp.gps.ground import GroundTask, same_mapping
 from vgp.rules import ast
 from vgp.rules.ast import GoalKind
 
@@ -115,6 +115,9 @@ class Evaluator:
     _goal_facts: dict[bool, _Facts] = field(default_factory=dict)
     _states: dict[frozenset[int], _Facts] = field(default_factory=dict)
     _compiled: dict[tuple[str, object, Bound], object] = field(default_factory=dict)
+    # Static function values looked up so far: a computed table (a board's distances) can
+    # cost microseconds per lookup, and rules ask the same few again and again.
+    _values: dict[tuple[str, tuple[str, ...]], float | None] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         task = self.gt.task
@@ -127,6 +130,24 @@ class Evaluator:
         self._goal_facts = {True: _Facts(), False: _Facts()}
         for atom, positive in goals:
             self._goal_facts[positive].add(atom)
+
+    def rebind(self, gt: GroundTask) -> bool:
+        """Serve ``gt`` with what is compiled when that is still right: the same facts (a
+        rebased grounding), statics and goals; a replanner then skips recompiling."""
+        old = self.gt
+        if gt is old:
+            return True
+        if gt.facts is not old.facts or gt.task.goal != old.task.goal:
+            return False
+        if gt.task.goal_neg != old.task.goal_neg or not (
+                gt.task.functions is old.task.functions
+                or same_mapping(gt.task.functions, old.task.functions)):
+            return False
+        statics = gt.task.static_predicates()
+        if frozenset(a for a in gt.task.init if a[0] in statics) != self._static_set:
+            return False
+        self.gt = gt
+        return True
 
     # ------------------------------------------------------------ facts
 
@@ -168,6 +189,34 @@ class Evaluator:
         return self.val(e, frozenset(e.fv))(env, view)
 
     # ------------------------------------------------------------ compilation
+
+    def binds_by_facts(self, f: ast.Formula, bound: Bound) -> bool:
+        """Whether generating ``f``'s solutions binds every free variable from facts (atoms,
+        goals), never by enumerating a type's objects."""
+        if isinstance(f, ast.Atom | ast.GoalRef):
+            return True
+        if isinstance(f, ast.And):
+            remaining = list(f.args)
+            b = set(bound)
+            while remaining:
+                ready = [c for c in remaining if c.fv <= b]
+                if ready:
+                    remaining = [c for c in remaining if c not in ready]
+                    continue
+                gens = [(rank, c) for c in remaining if (rank := _gen_rank(c, b)) is not None]
+                if not gens:
+                    return False
+                best = min(gens, key=lambda rc: rc[0])[1]
+                if not self.binds_by_facts(best, frozenset(b)):
+                    return False
+                remaining.remove(best)
+                b |= best.fv
+            return True
+        if isinstance(f, ast.Or):
+            return all(self.binds_by_facts(a, bound) and f.fv - bound <= a.fv for a in f.args)
+        if isinstance(f, ast.Exists):
+            return self.binds_by_facts(f.body, bound)
+        return f.fv <= bound
 
     def test(self, f: ast.Formula, bound: Bound) -> Test:
         """``f`` as a test, every free variable being bound (``f.fv <= bound``)."""
@@ -406,12 +455,19 @@ class Evaluator:
             return lambda env, view: x
         if isinstance(e, ast.Func):
             functions = self.gt.task.functions
-            build = _atom_builder(e.name, e.args)
+            memo = self._values
+            getters = [_getter(t) for t in e.args]
+            name = e.name
 
             def func(env: Env, view: View) -> float | None:
-                a = build(env)
-                v = functions.get((a[0], a[1:]))
-                return None if v is None else float(v)
+                key = (name, tuple([g(env) for g in getters]))
+                try:
+                    return memo[key]
+                except KeyError:
+                    pass
+                v = functions.get(key)
+                out = memo[key] = None if v is None else float(v)
+                return out
             return func
         if isinstance(e, ast.Arith):
             return self._arith(e, bound)

@@ -27,7 +27,7 @@ engine's candidates, and the search still checks every step.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -91,6 +91,53 @@ class Program:
         self.test: Test | None = ev.test(rule.test, bound1) if rule.test is not None else None
         self.keys: list[Val] = [ev.val(e, bound1) for e in rule.keys]
         self.sign = -1.0 if rule.maximize else 1.0
+        # A candidate pattern of distinct variables binds by position, without matching.
+        args = rule.candidate.args
+        self.pvars = tuple(args)
+        self.plain = all(ast.is_var(t) for t in args) and len(set(args)) == len(args)
+        # The :if's solutions depend only on the bound variables it mentions: candidates
+        # agreeing on those (e.g. goals of one letter) share them within a decision.
+        cfv = rule.cond.fv if rule.cond is not None else frozenset()
+        self.cond_in = tuple(sorted(cfv & bound0))
+        self.cond_out = tuple(sorted(cfv - bound0))
+        self._memo: dict[tuple[str, ...], list[tuple[str, ...]]] = {}
+        self._memo_for: tuple[object, object] | None = None
+        # A plain select whose formula binds its variables through facts is answered set at
+        # a time: its solutions are generated once and the candidates looked up in them
+        # (arm moves from where the arm is: one solution, not one test per cell).
+        goal_vars = frozenset(t for t in (rule.goal.args if rule.goal else ()) if ast.is_var(t))
+        self.fast: Gen | None = None
+        if (rule.action is Action.SELECT and not rule.keys and rule.cond is None
+                and rule.test is not None and self.plain
+                and ev.binds_by_facts(rule.test, goal_vars)):
+            self.fast = ev.gen(rule.test, goal_vars)
+            self.proj = tuple(v for v in args if v in rule.test.fv and v not in goal_vars)
+            self.proj_pos = tuple(args.index(v) for v in self.proj)
+            self.goal_pos = tuple((args.index(v), v) for v in args if v in goal_vars)
+
+    def select_many(self, env0: Env, live: list[Candidate], view: View) -> list[Candidate] | None:
+        """The candidates this select keeps, from its generated solutions; None when there
+        are more solutions than candidates (testing each candidate is then cheaper)."""
+        assert self.fast is not None
+        limit = 2 * len(live)
+        proj = self.proj
+        one = len(proj) == 1
+        sols: set[object] = set()
+        for n, sol in enumerate(self.fast(env0, view)):
+            if n >= limit:
+                return None
+            sols.add(sol[proj[0]] if one else tuple([sol[v] for v in proj]))
+        p = self.rule.candidate
+        name, positive, pos = p.name, p.positive, self.proj_pos
+        checks = [(i, env0[v]) for i, v in self.goal_pos if v in env0]
+        if one and not checks:
+            (i0,) = pos
+            return [c for c in live
+                    if c.name == name and c.positive == positive and c.args[i0] in sols]
+        return [c for c in live
+                if c.name == name and c.positive == positive
+                and all(c.args[i] == x for i, x in checks)
+                and (c.args[pos[0]] if one else tuple([c.args[i] for i in pos])) in sols]
 
     def goal_env(self, view: View) -> Env | None:
         """Bindings from the goal decided for, or None when the rule's :goal does not match."""
@@ -106,32 +153,63 @@ class Program:
         p = self.rule.candidate
         if p.name != c.name or p.positive != c.positive:
             return ()
-        env = match(p.args, c.args, env0) if p.args else env0
+        if self.plain and not env0:
+            env: Env | None = dict(zip(self.pvars, c.args, strict=True))
+        else:
+            env = match(p.args, c.args, env0) if p.args else env0
         if env is None:
             return ()
         if self.cond is None:
             return (env,)
-        return self.cond(env, view)
+        memo_for = self._memo_for
+        if memo_for is None or memo_for[0] is not view or memo_for[1] is not env0:
+            self._memo = {}
+            self._memo_for = (view, env0)
+        key = tuple([env[v] for v in self.cond_in])
+        sols = self._memo.get(key)
+        out = self.cond_out
+        if sols is None:
+            sols = self._memo[key] = [tuple([s[v] for v in out]) for s in self.cond(env, view)]
+        if not out:
+            return (env,) if sols else ()
+        return _extended(env, out, sols)
 
     def satisfies(self, env0: Env, c: Candidate, view: View) -> bool:
         test = self.test
-        return any(test is None or test(env, view) for env in self.envs(env0, c, view))
+        if test is None:
+            return any(True for _ in self.envs(env0, c, view))
+        for env in self.envs(env0, c, view):  # noqa: SIM110 - a loop: no generator frame
+            if test(env, view):
+                return True
+        return False
 
-    def key(self, env0: Env, c: Candidate, view: View) -> Key | None:
-        """The best (lexicographic) key for ``c`` over the rule's bindings; None if none."""
+    def key(self, env0: Env, c: Candidate, view: View, cutoff: Key | None = None
+            ) -> Key | None:
+        """The best (lexicographic) key for ``c`` over the rule's bindings; None if none.
+
+        With ``cutoff`` (the best key of other candidates), bindings whose key prefix already
+        exceeds it are given up early, and a candidate whose every binding does gets
+        ``WORSE``: only whether it can equal or beat ``cutoff`` matters then."""
         best: Key | None = None
+        pruned = False
         sign = self.sign
         for env in self.envs(env0, c, view):
+            ref = best if best is not None and (cutoff is None or best < cutoff) else cutoff
             key: list[float] = []
-            for val in self.keys:
+            for j, val in enumerate(self.keys):
                 v = val(env, view)
                 if v is None:
                     break
                 key.append(sign * v)
+                if ref is not None and key[j] > ref[j] and tuple(key) > ref[:j + 1]:
+                    pruned = True  # already worse: the later keys cannot help
+                    break
             else:
                 k = tuple(key)
                 if best is None or k < best:
                     best = k
+        if best is None and pruned:
+            return WORSE
         return best
 
     def prefer_key(self, env0: Env, c: Candidate, view: View) -> Key:
@@ -140,6 +218,19 @@ class Program:
             k = self.key(env0, c, view)
             return (1.0,) if k is None else (0.0, *k)
         return (0.0,) if self.satisfies(env0, c, view) else (1.0,)
+
+
+WORSE: Key = (float("inf"),)  # a key known to be worse than the cutoff it was computed for
+
+
+def _extended(env: Env, out: tuple[str, ...], sols: list[tuple[str, ...]]) -> Iterator[Env]:
+    """``env`` extended by each solution in turn: one dictionary, rebound in place (the
+    callers read each binding before asking for the next)."""
+    e = dict(env)
+    for sol in sols:
+        for v, x in zip(out, sol, strict=True):
+            e[v] = x
+        yield e
 
 
 def goal_text(atom: tuple[str, ...], positive: bool) -> str:
@@ -152,11 +243,13 @@ class RulePolicy:
 
     def __init__(
         self, rules: RuleSet, fallback: Policy | None = None, trace: bool = False,
-        trace_limit: int = 100_000, needs_estimate: bool = True,
+        trace_limit: int = 100_000, needs_estimate: bool = True, lazy_estimate: bool = True,
     ) -> None:
         # The estimate only orders the ties the rules leave; rule files that leave none can
         # skip it (rule-guided dfs on 8x8 boards: 54 ms instead of 266 ms).
         self.needs_estimate = needs_estimate
+        # Lazily: computed at a state only when a tie the rules leave is to be broken.
+        self.lazy_estimate = lazy_estimate
         self.rules = rules
         self.fallback: Policy = fallback if fallback is not None else EstimatePolicy()
         self.firings: dict[str, int] = dict.fromkeys(rules.names, 0)
@@ -166,6 +259,9 @@ class RulePolicy:
         self._evaluator: Evaluator | None = None
         self._progs: dict[str, Program] = {}
         self._last_goal: Goal | None = None
+        self._cand_key: tuple[object, object] | None = None
+        self._cand_cache: dict[int, Candidate] = {}
+        self._action_cands: list[Candidate | None] = []
 
     # ------------------------------------------------------------ Policy protocol
 
@@ -239,7 +335,9 @@ class RulePolicy:
         elif choice is Choice.OPERATOR:
             cands = [Candidate(n, n, (), True, Choice.OPERATOR) for n in items]
         else:
-            cands = [self._action_candidate(gt, i) for i in items]
+            self._cands(gt)
+            known = self._action_cands
+            cands = [known[i] or self._action_candidate(gt, i) for i in items]
         return self._decide(choice, self._by_choice[choice], ctx, goal, cands,
                             order or (lambda xs: xs))
 
@@ -259,14 +357,22 @@ class RulePolicy:
             if env0 is None:
                 continue
             if r.keys:
-                keys = [prog.key(env0, c, view) for c in live]
+                keys: list[Key | None] = []
+                running: Key | None = None
+                for c in live:
+                    k = prog.key(env0, c, view, running)
+                    keys.append(k)
+                    if k is not None and (running is None or k < running):
+                        running = k
                 defined = [k for k in keys if k is not None]
                 if not defined:
                     continue
                 best = min(defined)
                 kept = [c for c, k in zip(live, keys, strict=True) if k == best]
             else:
-                kept = [c for c in live if prog.satisfies(env0, c, view)]
+                got = prog.select_many(env0, live, view) if prog.fast is not None else None
+                kept = got if got is not None else [
+                    c for c in live if prog.satisfies(env0, c, view)]
                 if not kept:
                     continue
             fired.append(Fired(r.name, f"kept {len(kept)} of {len(live)}"))
@@ -283,10 +389,7 @@ class RulePolicy:
                 fired.append(Fired(r.name, f"dropped {len(live) - len(kept)}"))
                 live = kept
         if len(live) > 1:
-            by_item = {id(c.item): c for c in live}
-            live = [by_item[id(x)] for x in order([c.item for c in live])]
             table: list[list[Key]] = [[] for _ in live]
-            ordered = False
             for r in rules:
                 if r.action is not Action.PREFER:
                     continue
@@ -300,11 +403,17 @@ class RulePolicy:
                     applied = applied or k[0] == 0
                     table[j].append(k)
                 if applied:
-                    ordered = True
                     fired.append(Fired(r.name, "ordered"))
-            if ordered:
-                keyed = sorted(range(len(live)), key=lambda j: table[j])
-                live = [live[j] for j in keyed]
+            pkeys: list[tuple[Key, ...]] = [tuple(t) for t in table]
+            # The fallback's order only breaks the prefer rules' ties: when they leave none,
+            # it is not asked (nor its estimate computed).
+            if len(set(pkeys)) < len(pkeys):
+                by_item = {id(c.item): j for j, c in enumerate(live)}
+                rank = {by_item[id(x)]: n for n, x in enumerate(order([c.item for c in live]))}
+                keyed = sorted(range(len(live)), key=lambda j: (pkeys[j], rank[j]))
+            else:
+                keyed = sorted(range(len(live)), key=pkeys.__getitem__)
+            live = [live[j] for j in keyed]
         for f in fired:
             self.firings[f.rule] += 1
         self._record(choice, view, len(ctx.stack), cands, live, fired)
@@ -313,7 +422,7 @@ class RulePolicy:
     # ------------------------------------------------------------ plumbing
 
     def _programs(self, gt: GroundTask) -> dict[str, Program]:
-        if self._evaluator is None or self._evaluator.gt is not gt:
+        if self._evaluator is None or not self._evaluator.rebind(gt):
             ev = self._evaluator = Evaluator(gt, self.rules.var_types)
             self._progs = {r.name: Program(r, ev) for r in self.rules.rules}
         return self._progs
@@ -328,16 +437,32 @@ class RulePolicy:
         return View(ctx.state, atom(goal) if goal is not None else None,
                     tuple(atom(g) for g in ctx.stack))
 
-    @staticmethod
-    def _goal_candidate(gt: GroundTask, g: Goal) -> Candidate:
-        f, positive = goal_fact(g)
-        a = gt.facts[f]
-        return Candidate(g, a[0], a[1:], positive, Choice.GOAL)
+    def _goal_candidate(self, gt: GroundTask, g: Goal) -> Candidate:
+        cache = self._cands(gt)
+        c = cache.get(-g - 1 if g >= 0 else g)  # goals keyed below zero, actions from zero
+        if c is None:
+            f, positive = goal_fact(g)
+            a = gt.facts[f]
+            c = cache[-g - 1 if g >= 0 else g] = Candidate(g, a[0], a[1:], positive, Choice.GOAL)
+        return c
 
-    @staticmethod
-    def _action_candidate(gt: GroundTask, i: int) -> Candidate:
-        a = gt.actions[i]
-        return Candidate(i, a.name, a.args, True, Choice.BINDINGS)
+    def _action_candidate(self, gt: GroundTask, i: int) -> Candidate:
+        self._cands(gt)
+        c = self._action_cands[i]
+        if c is None:
+            a = gt.actions[i]
+            c = self._action_cands[i] = Candidate(i, a.name, a.args, True, Choice.BINDINGS)
+        return c
+
+    def _cands(self, gt: GroundTask) -> dict[int, Candidate]:
+        """Candidates by goal or action id, kept while the ids mean the same (one grounding,
+        rebased ones included)."""
+        key = self._cand_key
+        if key is None or key[0] is not gt.facts or key[1] is not gt.actions:
+            self._cand_cache = {}
+            self._action_cands = [None] * len(gt.actions)
+            self._cand_key = (gt.facts, gt.actions)
+        return self._cand_cache
 
     def _record(self, choice: Choice, view: View, depth: int, before: Sequence[Candidate],
                 after: Sequence[Candidate], fired: list[Fired]) -> None:

@@ -1,0 +1,186 @@
+"""The anytime machinery: repaired replay, local search on plans, discrepancy probes over the
+policy's choices; every improved plan valid (engine replay and unified-planning), never
+costlier, deterministic under an evaluation budget, and usable without rules and on ports."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from vgp.gps import Context, ground
+from vgp.gps.anytime import improve
+from vgp.gps.engine import plan
+from vgp.gps.ground import GroundTask
+from vgp.gps.improve import (
+    SKIP,
+    Repairer,
+    SearchStats,
+    iterated_local_search,
+    local_search,
+    plan_cost,
+    replays,
+)
+from vgp.gps.lds import alternatives, probes, ranked_goals
+from vgp.gps.search import Status, dfs
+from vgp.model.mixed_pieces import generate
+from vgp.model.plan import Action
+from vgp.rules import RulePolicy, RuleSet, load_rules
+from vgp.solve import Problem, task_from_data
+from vgp.validate import validate
+
+ROOT = Path(__file__).resolve().parent.parent
+DOMAIN = ROOT / "domains/mixed_pieces.pddl"
+
+
+@pytest.fixture(scope="module")
+def rules() -> RuleSet:
+    return load_rules(ROOT / "domains/mixed_pieces.rules", DOMAIN)
+
+
+def board(rows: int, blocks: int, letters: int, seed: int) -> tuple[Problem, GroundTask]:
+    sc = generate(rows, rows, blocks, letters, seed)
+    data = sc.problem()
+    p = Problem(DOMAIN, task_from_data(DOMAIN, data), data, sc)
+    return p, ground(p.task)
+
+
+def first_plan(gt: GroundTask, rules: RuleSet) -> list[int]:
+    res = dfs(gt, RulePolicy(rules, needs_estimate=False), use_estimate=False)
+    assert res.status is Status.SOLVED
+    return res.steps
+
+
+def up_cost(p: Problem, gt: GroundTask, steps: list[int]) -> int:
+    acts = [Action(gt.actions[i].name, gt.actions[i].args) for i in steps]
+    verdict = validate(p.validation_problem(acts), acts)
+    assert verdict.valid, verdict.describe()
+    assert verdict.cost is not None
+    return verdict.cost
+
+
+def act(gt: GroundTask, name: str, *args: str) -> int:
+    return next(i for i, a in enumerate(gt.actions) if a.name == name and a.args == args)
+
+
+def test_repair_substitutes_drops_and_refuses() -> None:
+    _, gt = board(3, 2, 2, seed=1)
+    rp = Repairer(gt)
+    arm = next(f[1] for f in (gt.facts[i] for i in gt.init) if f[0] == "arm-at")
+    other = next(c for c in ("c-0-0", "c-2-2") if c != arm)
+    third = next(c for c in ("c-1-1", "c-0-1") if c not in (arm, other))
+    s = rp.state(gt.init)
+    wrong_origin = act(gt, "move-arm", other, third)
+    fixed = rp.fix(s, wrong_origin)
+    assert fixed is not None and fixed != SKIP
+    assert gt.actions[fixed].args == (arm, third)  # same effect, from where the arm is
+    assert rp.fix(s, act(gt, "move-arm", other, arm)) == SKIP  # the arm is there already
+    letter = next(f[1] for f in (gt.facts[i] for i in gt.init) if f[0] == "on")
+    empty = next(f[1] for f in (gt.facts[i] for i in gt.init) if f[0] == "empty")
+    assert rp.fix(s, act(gt, "place", letter, empty)) is None  # nothing held: no repair
+
+
+def test_local_search_gives_valid_cheaper_plans(rules: RuleSet) -> None:
+    improved = 0
+    for seed in range(3):
+        p, gt = board(5, 10, 3, seed)
+        first = first_plan(gt, rules)
+        stats = SearchStats()
+        better = local_search(gt, first, budget=20_000, stats=stats)
+        assert replays(gt, better)
+        assert plan_cost(gt, better) <= plan_cost(gt, first)
+        assert up_cost(p, gt, better) == plan_cost(gt, better)
+        improved += plan_cost(gt, better) < plan_cost(gt, first)
+        assert stats.evaluations <= 20_000
+    assert improved >= 2  # the greedy first plan is rarely a local optimum
+
+
+def test_same_budget_same_plan(rules: RuleSet) -> None:
+    _, gt = board(5, 10, 3, seed=4)
+    first = first_plan(gt, rules)
+    runs = [iterated_local_search(gt, first, budget=6_000, seed=7, patience=50)
+            for _ in range(2)]
+    assert runs[0] == runs[1]
+    assert replays(gt, runs[0])
+
+
+def test_anytime_reaches_the_optimum_on_a_small_board(rules: RuleSet) -> None:
+    # generate(3, 3, 4, 3, seed=100): FD-opt (A* + LM-cut) proves 554
+    # (bench/data/mixed_small_optima.tsv); the paper's greedy and the rules' first plan pay 828.
+    sc = generate(3, 3, 4, 3, 100)
+    task = task_from_data(DOMAIN, sc.problem())
+    res = plan(task, "dfs", 30, policy=RulePolicy(rules), anytime=True, anytime_budget=30_000)
+    assert res.status is Status.SOLVED and res.first_cost is not None
+    assert res.first_cost > 554
+    assert res.cost == 554
+
+
+def test_probes_depart_from_the_policy_and_are_valid(rules: RuleSet) -> None:
+    _, gt = board(4, 6, 3, seed=2)
+    policy = RulePolicy(rules, needs_estimate=False)
+    first = first_plan(gt, rules)
+    ranked = ranked_goals(gt, gt.init, policy, 3)
+    assert len(ranked) == 3 and len(set(ranked)) == 3
+    pending = [g for g in gt.goal if g not in gt.init]
+    assert ranked[0] == policy.goals(Context(gt, gt.init, None), pending)[0]
+    alts = alternatives(gt, gt.init, policy)
+    assert alts and first[0] not in alts
+    plans = []
+    for got in probes(gt, first, policy, deadline=float("inf")):
+        assert replays(gt, got)
+        assert got != first
+        plans.append(got)
+        if len(plans) == 5:
+            break
+    assert len(plans) == 5
+
+
+def test_improve_without_rules_never_worse() -> None:
+    p, gt = board(4, 5, 2, seed=3)
+    res = dfs(gt)  # the bare engine's first plan, no policy
+    assert res.status is Status.SOLVED
+    better = improve(gt, res.steps, deadline=float("inf"), budget=10_000, policy=None)
+    assert replays(gt, better.steps)
+    assert better.cost <= plan_cost(gt, res.steps)
+    assert up_cost(p, gt, better.steps) == better.cost
+
+
+def test_anytime_on_a_port() -> None:
+    from vgp.model.port import generate_port
+
+    domain = ROOT / "domains/port.pddl"
+    sc = generate_port(2)
+    data = sc.problem()
+    p = Problem(domain, task_from_data(domain, data), data, sc)
+    gt = ground(p.task)
+    res = dfs(gt)
+    assert res.status is Status.SOLVED
+    better = improve(gt, res.steps, deadline=time.monotonic() + 2, budget=5_000)
+    assert replays(gt, better.steps)
+    assert better.cost <= plan_cost(gt, res.steps)
+    assert up_cost(p, gt, better.steps) == better.cost
+
+
+def test_nothing_to_improve_on_an_empty_or_one_move_plan() -> None:
+    from vgp.model.mixed_pieces import MixedPiecesScenario
+
+    done = (("A", None), (None, "X"))
+    for goal in (done, (("A", None), ("X", None))):  # already solved; one block to carry
+        sc = MixedPiecesScenario(2, 2, 0.05, (0, 0), done, goal)
+        gt = ground(task_from_data(DOMAIN, sc.problem()))
+        res = dfs(gt)
+        assert res.status is Status.SOLVED
+        better = improve(gt, res.steps, deadline=float("inf"), budget=2_000)
+        assert replays(gt, better.steps)
+        assert better.cost <= plan_cost(gt, res.steps)
+
+
+def test_engine_anytime_same_budget_same_plan(rules: RuleSet) -> None:
+    task = task_from_data(DOMAIN, generate(5, 5, 10, 4, 9).problem())
+    runs = [plan(task, "dfs", 60, policy=RulePolicy(rules), anytime=True,
+                 anytime_budget=8_000) for _ in range(2)]
+    assert runs[0].plan == runs[1].plan
+    assert runs[0].decisions["anytime-rewrites"] >= 8_000  # the budget, not the clock, ended it
+    assert runs[0].cost is not None and runs[0].first_cost is not None
+    assert runs[0].cost <= runs[0].first_cost
