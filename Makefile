@@ -13,8 +13,14 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install -q -e '.[dev]'
 	touch $(STAMP)
 
+# The main job: plan, execute in MuJoCo, watch with the top camera, replan after the scheduled
+# mix; the video shows both cameras and what vision read. Learned values persist in the plan
+# base under the user's data directory (VGP_DATA_DIR to move it).
+DEMO_VIDEO ?= build/demo.mp4
+
 demo: $(STAMP)
-	$(BIN)/vgp solve problems/mixed_pieces/demo.yaml
+	mkdir -p $(dir $(DEMO_VIDEO))
+	$(BIN)/vgp run problems/mixed_pieces/demo_run.yaml --video $(DEMO_VIDEO)
 
 lint: $(STAMP)
 	$(BIN)/ruff check vgp tests bench

@@ -26,6 +26,8 @@
 ; Cost: a relocation costs (move-cost ?from ?to), an insertion or a removal (ship-cost ?slot):
 ; static functions the problem fills for its cost model, arm travel in millimetres, or 1 for a
 ; relocation and 0 for the ship's legs.
+; (rank-value ?r) numbers the retrieval order; no action uses it: it is there so that control
+; rules (domains/port.rules) can compare priorities, as block relocation heuristics do.
 (define (domain port)
   (:requirements :strips :typing :negative-preconditions :equality :action-costs)
   (:types
@@ -53,6 +55,7 @@
   (:functions
     (move-cost ?from ?to - slot) - number
     (ship-cost ?p - slot) - number
+    (rank-value ?r - rank) - number       ; 1 for the first retrieval, 2 the next...: for rules
     (total-cost) - number)
 
   (:action insert-small

@@ -65,7 +65,7 @@ def test_actions_map_to_moves(port: PortScenario, port_plan: list[Action]) -> No
         ("fly-small", ("a",), "unknown port action"),
         ("retrieve-small", ("a", "b1t1c1"), "takes 6 arguments"),
         ("retrieve-small", ("z", "b1t1c1", "b1t2c1", "b1c1", "r1", "r2"), "unknown container"),
-        ("retrieve-large", ("a", "b1t1c1", "b1t1c2", "x", "y", "s", "t", "r1"), "is small"),
+        ("retrieve-large", ("a", "b1t1c1", "b1t1c2", "x", "y", "s", "t", "r1", "r2"), "is small"),
         ("insert-small", ("s", "b1t9c1", "b1t8c1"), "outside the port"),
     ]:
         with pytest.raises(ValueError, match=message):

@@ -20,10 +20,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from vgp.errors import InputError, VgpError
+from vgp.exec.video import Frames
 
 if TYPE_CHECKING:
-    import numpy as np
-
     from vgp.exec.events import EventConfig, PortEventConfig
     from vgp.exec.executor import ExecutionReport, Scenario
     from vgp.exec.motion import ActionLike
@@ -151,90 +150,10 @@ def _solve(path: str, scenario: Scenario, time_limit: float) -> Any:
 # ---- frames --------------------------------------------------------------------------------
 
 
-class _Frames:
-    """The run's pictures: an mp4 of both cameras side by side, and PNGs after each step."""
-
-    def __init__(self, video: str | None, png_dir: str | None, size: tuple[int, int],
-                 fps: float) -> None:
-        import cv2
-
-        self.size, self.fps = size, fps
-        self.caption = "start"
-        self.pngs: list[str] = []
-        self.frames = 0
-        self.writer: Any = None
-        self.png_dir = Path(png_dir) if png_dir else None
-        if self.png_dir is not None:
-            try:
-                self.png_dir.mkdir(parents=True, exist_ok=True)
-            except OSError as e:
-                raise InputError(f"cannot create the PNG directory: {e.strerror}",
-                                 png_dir) from None
-        if video:
-            if Path(video).suffix.lower() != ".mp4":
-                raise InputError("the video must be an .mp4 file", video)
-            w, h = size
-            writer = cv2.VideoWriter(video, cv2.VideoWriter.fourcc(*"mp4v"), fps, (2 * w, h))
-            if not writer.isOpened():
-                raise VgpError(f"{video}: cannot write mp4 video: this OpenCV build "
-                               f"({cv2.__version__}) has no 'mp4v' writer or the path is not "
-                               "writable; use --png-dir for snapshots instead")
-            self.writer = writer
-        self.video = video
-
-    def image(self, sim: ArmSimulation) -> np.ndarray:
-        import cv2
-        import numpy as np
-
-        w, h = self.size
-        both = np.hstack([sim.render("perspective", w, h), sim.render("top", w, h)])
-        bgr = np.ascontiguousarray(cv2.cvtColor(both, cv2.COLOR_RGB2BGR))
-        scale = max(0.35, h / 600)
-        cv2.putText(bgr, self.caption, (8, 8 + round(30 * scale)), cv2.FONT_HERSHEY_SIMPLEX,
-                    scale, (255, 255, 255), max(1, round(2 * scale)), cv2.LINE_AA)
-        return bgr
-
-    def _frame(self, sim: ArmSimulation) -> None:
-        self.writer.write(self.image(sim))
-        self.frames += 1
-
-    def _png(self, sim: ArmSimulation, name: str) -> None:
-        import cv2
-
-        assert self.png_dir is not None
-        path = self.png_dir / name
-        if not cv2.imwrite(str(path), self.image(sim)):
-            raise VgpError(f"{path}: cannot write the PNG snapshot")
-        self.pngs.append(str(path))
-
-    # ExecutionObserver
-    def started(self, sim: ArmSimulation) -> None:
-        if self.writer is not None:
-            sim.set_frame_hook(lambda: self._frame(sim), 1.0 / self.fps)
-        if self.png_dir is not None:
-            self._png(sim, "step-000-start.png")
-
-    def before(self, index: int, action: ActionLike) -> None:
-        self.caption = f"step {index + 1}: (" + " ".join((action.name, *action.args)) + ")"
-
-    def stepped(self, sim: ArmSimulation, result: StepResult) -> None:
-        self.caption = f"after step {result.index + 1}: {'ok' if result.ok else 'FAILED'}"
-        if self.writer is not None:  # hold the result for half a second
-            for _ in range(max(1, round(self.fps / 2))):
-                self._frame(sim)
-        if self.png_dir is not None:
-            self._png(sim, f"step-{result.index + 1:03d}.png")
-
-    def close(self) -> None:
-        if self.writer is not None:
-            self.writer.release()
-            self.writer = None
-
-
 class _Observer:
     """Forwards the executor's callbacks to the frames and names the running step."""
 
-    def __init__(self, frames: _Frames, plan: Sequence[ActionLike]) -> None:
+    def __init__(self, frames: Frames, plan: Sequence[ActionLike]) -> None:
         self.frames, self.plan = frames, plan
 
     def started(self, sim: ArmSimulation) -> None:
@@ -343,7 +262,7 @@ def run_execute(args: argparse.Namespace) -> int:
             raise InputError(message, args.plan, lines[index], 1)
         raise VgpError(f"the planner's step {index + 1} ({plan[index]}): {message}")
 
-    frames = _Frames(args.video, args.png_dir, args.frame_size, args.fps) if (
+    frames = Frames(args.video, args.png_dir, args.frame_size, args.fps) if (
         args.video or args.png_dir) else None
     try:
         observer = _Observer(frames, plan) if frames is not None else None
@@ -371,7 +290,7 @@ def run_execute(args: argparse.Namespace) -> int:
 
 
 def _print_report(scenario: Scenario, report: AnyReport, plan: Sequence[Action],
-                  planned_cost: float | None, wall: float, frames: _Frames | None) -> None:
+                  planned_cost: float | None, wall: float, frames: Frames | None) -> None:
     w = sys.stdout.write
     for e in report.events:
         if e.before_step == 0 and e.kind.value == "drift":

@@ -255,7 +255,7 @@ _ARITY = {
     ("relocate", Size.SMALL): 5, ("relocate", Size.LARGE): 9,
     ("relocate-restricted", Size.SMALL): 7, ("relocate-restricted", Size.LARGE): 12,
     ("return", Size.SMALL): 3, ("return", Size.LARGE): 5,
-    ("retrieve", Size.SMALL): 6, ("retrieve", Size.LARGE): 8,
+    ("retrieve", Size.SMALL): 6, ("retrieve", Size.LARGE): 9,
     ("aim", Size.SMALL): 4, ("aim", Size.LARGE): 6,
 }  # fmt: skip
 

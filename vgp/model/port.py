@@ -331,6 +331,8 @@ class PortScenario:
             functions[("ship-cost", (src.pddl,))] = self.move_cost(src, None)
             for dst in slots:
                 functions[("move-cost", (src.pddl, dst.pddl))] = self.move_cost(src, dst)
+        for k, rank in enumerate(ranks, start=1):  # the retrieval order, for control rules
+            functions[("rank-value", (rank,))] = k
 
         goal: list[Atom] = []
         for ins in self.inserts:
@@ -503,6 +505,7 @@ PORT_KEYS = frozenset(
     {
         "domain", "name", "cost", "cell_size", "depth", "width", "max_height", "relocations",
         "ship_at", "containers", "ship", "bays", "insert", "return", "retrieve",
+        "events",  # disturbances for vgp run, read by vgp.replan.disturb
     }
 )  # fmt: skip
 

@@ -1,0 +1,301 @@
+"""``vgp experiment``: the same seeded disturbances under each replanning policy.
+
+Episode ``e`` of a domain runs scenario ``e mod scenarios`` (random boards or ports from the
+seed; a few scenarios recur so the plan base has something to remember) with the random
+disturbances of ``--events RATE`` seeded by (seed, e), once per policy. The random draws
+depend only on the seed and the step number, so every policy meets a disturbance before the
+same steps (what it moves depends on the state the policy has brought about).
+
+After its first episode on a scenario, a policy that reads the plan base improves the plan
+from the scenario's start offline (anytime search for ``improve_s``, untimed: what a robot
+does between jobs) and files it; later episodes on that scenario start from it.
+
+The scenario is planned once before the policies run (untimed): the planner keeps its
+groundings across calls, so otherwise the first policy would pay the grounding the others
+reuse. Each policy files its plan base under its own namespace, so none profits from another's
+experience; only the learned policy learns (threshold and cost lines, persisted in the plan
+base under ``DOMAIN.`` names). Without ``--db`` the base is a temporary file, so an
+experiment starts from nothing and is reproducible up to planning times.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import statistics
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from vgp.errors import InputError
+from vgp.replan.disturb import Schedule
+from vgp.replan.domain import Adapter, MixedAdapter, PortAdapter
+from vgp.replan.learning import ALTERNATIVES, TIME_WEIGHT_MM_PER_S, Learner
+from vgp.replan.loop import EpisodeReport, run_episode
+from vgp.replan.replanner import POLICIES, Replanner
+from vgp.replan.symbolic import SymbolicWorld
+from vgp.replan.world import World
+
+DOMAINS = {"mixed": "mixed_pieces", "port": "port"}
+LEARNING = ("paper", "learned")  # the policies with a threshold and cost lines
+WorldFactory = Callable[[Adapter, Schedule, int], World]
+
+
+def symbolic_world(adapter: Adapter, schedule: Schedule, episode: int) -> World:
+    return SymbolicWorld(adapter, schedule)
+
+
+def sim_world(adapter: Adapter, schedule: Schedule, episode: int) -> World:
+    """The simulated world (MuJoCo, camera, letter network) of ``vgp.replan.sim_world``."""
+    try:
+        from vgp.replan.sim_world import SimWorld
+    except ImportError as e:
+        raise InputError(f"the simulated world is not available ({e}); use --symbolic") from None
+    world: World = SimWorld(adapter.scenario, schedule=schedule)
+    return world
+
+
+@dataclass
+class Config:
+    episodes: int = 10
+    domains: Sequence[str] = ("mixed_pieces", "port")
+    seed: int = 0
+    events: float = 0.1
+    policies: Sequence[str] = POLICIES
+    scenarios: int = 5  # distinct scenarios per domain, cycled over the episodes
+    time_limit: float = 10.0
+    time_weight: float = TIME_WEIGHT_MM_PER_S
+    rows: int = 5
+    cols: int = 5
+    blocks: int = 8
+    labels: int = 3
+    port: dict[str, Any] = field(default_factory=dict)  # generate_port keywords
+    improve_s: float = 1.0  # offline anytime improvement per scenario and plan-base policy
+
+
+def scenario_for(domain: str, cfg: Config, index: int) -> Adapter:
+    """The ``index``-th scenario of a domain for this experiment's seed."""
+    seed = cfg.seed * 1000 + index
+    if domain == "mixed_pieces":
+        from vgp.model.mixed_pieces import generate
+
+        return MixedAdapter(generate(cfg.rows, cfg.cols, cfg.blocks, cfg.labels, seed))
+    from vgp.model.port import generate_port
+
+    return PortAdapter(generate_port(seed, **cfg.port))
+
+
+@dataclass
+class PolicyTotals:
+    """One policy's results in one domain."""
+
+    episodes: int = 0
+    successes: int = 0
+    travel_mm: float = 0.0
+    planning_time_s: float = 0.0
+    total_cost: float = 0.0
+    stability: list[float] = field(default_factory=list)
+    replans: dict[str, int] = field(default_factory=lambda: dict.fromkeys(ALTERNATIVES, 0))
+    decision_ms: list[float] = field(default_factory=list)
+    failures: list[str] = field(default_factory=list)
+    costs: list[float] = field(default_factory=list)  # per episode, in episode order
+
+    def add(self, r: EpisodeReport, weight: float, label: str) -> None:
+        self.episodes += 1
+        self.costs.append(r.total_cost(weight))
+        self.successes += r.success
+        self.travel_mm += r.travel_mm
+        self.planning_time_s += r.planning_time_s
+        self.total_cost += r.total_cost(weight)
+        self.stability.append(r.plan_stability)
+        for alt, n in r.replans.items():
+            self.replans[alt] = self.replans.get(alt, 0) + n
+        self.decision_ms += [1000 * d.decision_s for d in r.decisions]
+        if not r.success:
+            self.failures.append(f"{label}: {r.reason}")
+
+    def to_json(self) -> dict[str, Any]:
+        n = max(self.episodes, 1)
+        ms = sorted(self.decision_ms)
+        return {
+            "episodes": self.episodes,
+            "successes": self.successes,
+            "success_ratio": round(self.successes / n, 4),
+            "total_cost": round(self.total_cost, 1),
+            "travel_mm": round(self.travel_mm, 1),
+            "planning_time_s": round(self.planning_time_s, 3),
+            "plan_stability": round(statistics.fmean(self.stability), 4)
+            if self.stability else None,
+            "replans": dict(self.replans),
+            "decisions": len(ms),
+            "decision_ms_median": round(statistics.median(ms), 2) if ms else None,
+            "decision_ms_max": round(ms[-1], 2) if ms else None,
+            "failures": self.failures[:10],
+        }
+
+
+@dataclass
+class Result:
+    config: Config
+    totals: dict[str, dict[str, PolicyTotals]]  # policy -> domain -> totals
+    # Per learning policy and domain ("mixed_pieces", "paper.port", ...) and episode: thr
+    # after it, and per alternative the mean cost of its decisions in it (None: none taken).
+    curves: dict[str, list[dict[str, float | None]]]
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for policy, by_domain in self.totals.items():
+            merged = PolicyTotals()
+            for t in by_domain.values():
+                merged.episodes += t.episodes
+                merged.successes += t.successes
+                merged.travel_mm += t.travel_mm
+                merged.planning_time_s += t.planning_time_s
+                merged.total_cost += t.total_cost
+                merged.stability += t.stability
+                merged.decision_ms += t.decision_ms
+                merged.failures += t.failures
+                for alt, n in t.replans.items():
+                    merged.replans[alt] += n
+            entry = merged.to_json()
+            entry["by_domain"] = {d: t.to_json() for d, t in by_domain.items()}
+            if policy in LEARNING:
+                entry["threshold"] = {
+                    d: c[-1]["thr"] if c else None for d in by_domain
+                    for c in [self.curves.get(f"{_prefix(policy)}{d}", [])]}
+            out[policy] = entry
+        return out
+
+
+def run_experiment(
+    cfg: Config, base: Any, world_factory: WorldFactory = symbolic_world,
+    progress: Callable[[str], None] | None = None,
+) -> Result:
+    """Run every policy on every episode of every domain (module doc)."""
+    for p in cfg.policies:
+        if p not in POLICIES:
+            raise InputError(f"unknown policy '{p}' (known: {', '.join(POLICIES)})")
+    totals = {p: {d: PolicyTotals() for d in cfg.domains} for p in cfg.policies}
+    improved: set[tuple[str, str, int]] = set()  # (policy, domain, scenario) done
+    learners = {(p, d): Learner.load(base, d, cfg.seed, cfg.time_weight, _prefix(p),
+                                     "wins" if p == "learned" else "crossing")
+                for p in cfg.policies if p in LEARNING for d in cfg.domains}
+    curves: dict[str, list[dict[str, float | None]]] = {
+        f"{_prefix(p)}{d}": [] for p in cfg.policies if p in LEARNING for d in cfg.domains}
+    for e in range(cfg.episodes):
+        for domain in cfg.domains:
+            # Ground the scenario once, untimed: the planner keeps groundings across calls,
+            # and the first policy must not pay for what the others reuse.
+            warm = scenario_for(domain, cfg, e % max(1, cfg.scenarios))
+            warm.plan(warm.initial(), None, cfg.time_limit)
+            for policy in cfg.policies:
+                adapter = scenario_for(domain, cfg, e % max(1, cfg.scenarios))
+                schedule = Schedule(domain, (), cfg.events, cfg.seed * 100_003 + e)
+                learner = learners.get((policy, domain))
+                replanner = Replanner(adapter, policy, base, learner,
+                                      time_limit=cfg.time_limit, time_weight=cfg.time_weight,
+                                      namespace=f"{policy}/", episode=e, seed=cfg.seed)
+                world = world_factory(adapter, schedule, e)
+                try:
+                    report = run_episode(adapter, world, replanner)
+                finally:
+                    world.close()
+                totals[policy][domain].add(report, cfg.time_weight, f"{domain} episode {e}")
+                which = (policy, domain, e % max(1, cfg.scenarios))
+                if which not in improved and replanner.uses_planbase:
+                    replanner.improve(adapter.initial(), cfg.improve_s)
+                    improved.add(which)
+                if learner is not None:
+                    learner.end_episode()
+                    learner.save(base, e, f"experiment seed {cfg.seed}")
+                    curves[f"{_prefix(policy)}{domain}"].append(
+                        _curve_point(learner, report, cfg.time_weight))
+                if progress:
+                    progress(f"episode {e + 1}/{cfg.episodes} {domain:<12s} {policy:<7s} "
+                             f"{'ok  ' if report.success else 'FAIL'} "
+                             f"travel {report.travel_mm:7.0f} mm  planning "
+                             f"{report.planning_time_s:6.3f} s  replans "
+                             + " ".join(f"{a} {n}" for a, n in report.replans.items()))
+    return Result(cfg, totals, curves)
+
+
+def _prefix(policy: str) -> str:
+    """Stored names of a learning policy's values: ``DOMAIN.`` for learned, ``paper.DOMAIN.``."""
+    return "" if policy == "learned" else f"{policy}."
+
+
+def _curve_point(learner: Learner, r: EpisodeReport, weight: float) -> dict[str, float | None]:
+    point: dict[str, float | None] = {"thr": learner.thr}
+    for alt in ALTERNATIVES:
+        costs = [d.cost(weight) for d in r.decisions if d.alternative == alt]
+        point[alt] = statistics.fmean(costs) if costs else None
+    return point
+
+
+# ---- the plot ----------------------------------------------------------------------------------
+
+_COLOURS = {"thr": (40, 40, 200), "planbase": (60, 160, 60), "repair": (200, 120, 30),
+            "replan": (40, 40, 200)}  # BGR
+
+
+def plot(result: Result, path: str) -> None:
+    """A PNG of the learned threshold and the per-alternative decision costs over episodes,
+    one column per domain (drawn with OpenCV, a dependency already, not matplotlib)."""
+    import cv2
+    import numpy as np
+
+    domains = list(result.curves)
+    w, h = 560, 300
+    img = np.full((2 * h + 40, w * max(1, len(domains)), 3), 255, np.uint8)
+    cv2.putText(img, f"vgp experiment: seed {result.config.seed}, events "
+                f"{result.config.events:g}; columns: learned (DOMAIN), paper (paper.DOMAIN)",
+                (10, 24),
+                cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA)
+    for k, domain in enumerate(domains):
+        pts = result.curves[domain]
+        thr = {"thr": [(i + 1, p["thr"]) for i, p in enumerate(pts)]}
+        costs = {alt: [(i + 1, p[alt]) for i, p in enumerate(pts)] for alt in ALTERNATIVES}
+        _chart(img, (k * w, 40, w, h), thr, f"{domain}: threshold thr [dm]")
+        _chart(img, (k * w, 40 + h, w, h), costs,
+               f"{domain}: mean decision cost [mm + {result.config.time_weight:g} mm/s x s]")
+    if not cv2.imwrite(path, img):
+        raise InputError("cannot write the plot (a .png path in a writable folder?)", path)
+
+
+def _chart(img: Any, rect: tuple[int, int, int, int],
+           series: dict[str, list[tuple[int, float | None]]], title: str) -> None:
+    import cv2
+
+    x0, y0, w, h = rect
+    left, right, top, bottom = x0 + 60, x0 + w - 20, y0 + 30, y0 + h - 40
+    font = cv2.FONT_HERSHEY_SIMPLEX
+    cv2.putText(img, title, (x0 + 10, y0 + 18), font, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
+    cv2.rectangle(img, (left, top), (right, bottom), (0, 0, 0), 1)
+    values = [v for pts in series.values() for _, v in pts if v is not None]
+    xs = [x for pts in series.values() for x, _ in pts]
+    if not values:
+        cv2.putText(img, "no data", (left + 10, top + 30), font, 0.5, (90, 90, 90), 1)
+        return
+    lo, hi = min(values), max(values)
+    if math.isclose(lo, hi):
+        lo, hi = lo - 1, hi + 1
+    xmax = max([*xs, 2])
+
+    def px(x: float, y: float) -> tuple[int, int]:
+        return (int(left + (x - 1) / max(1, xmax - 1) * (right - left)),
+                int(bottom - (y - lo) / (hi - lo) * (bottom - top)))
+
+    for frac in (0.0, 0.5, 1.0):
+        v = lo + frac * (hi - lo)
+        cv2.putText(img, f"{v:.4g}", (x0 + 4, px(1, v)[1] + 4), font, 0.35, (60, 60, 60), 1)
+    cv2.putText(img, f"episode 1..{xmax}", (left, bottom + 18), font, 0.4, (60, 60, 60), 1)
+    for i, (name, pts) in enumerate(series.items()):
+        colour = _COLOURS.get(name, (0, 0, 0))
+        known = [px(x, v) for x, v in pts if v is not None]
+        for a, b in itertools.pairwise(known):
+            cv2.line(img, a, b, colour, 2, cv2.LINE_AA)
+        for p in known:
+            cv2.circle(img, p, 2, colour, -1)
+        lx = left + 10 + 110 * i
+        cv2.line(img, (lx, bottom + 30), (lx + 20, bottom + 30), colour, 2)
+        cv2.putText(img, name, (lx + 24, bottom + 34), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
