@@ -21,9 +21,10 @@ from vgp.gps.improve import (
     local_search,
     plan_cost,
     replays,
+    shortcut,
 )
 from vgp.gps.lds import alternatives, probes, ranked_goals
-from vgp.gps.search import Status, dfs
+from vgp.gps.search import Status, applicable, dfs
 from vgp.model.mixed_pieces import generate
 from vgp.model.plan import Action
 from vgp.rules import RulePolicy, RuleSet, load_rules
@@ -184,3 +185,64 @@ def test_engine_anytime_same_budget_same_plan(rules: RuleSet) -> None:
     assert runs[0].decisions["anytime-rewrites"] >= 8_000  # the budget, not the clock, ended it
     assert runs[0].cost is not None and runs[0].first_cost is not None
     assert runs[0].cost <= runs[0].first_cost
+
+
+def scan_shortcut(gt: GroundTask, steps: list[int]) -> list[int]:
+    """The reference: try every applicable action from every state of the plan."""
+    plan_ = list(steps)
+    while True:
+        states = [gt.init]
+        for i in plan_:
+            states.append(gt.apply(states[-1], i))
+        last = {s: k for k, s in enumerate(states)}
+        prefix = [0]
+        for i in plan_:
+            prefix.append(prefix[-1] + gt.actions[i].cost)
+        for k, s in enumerate(states):
+            if last[s] > k:
+                plan_ = plan_[:k] + plan_[last[s]:]
+                break
+            best: tuple[int, int, int] | None = None
+            for a in applicable(gt, s):
+                j = last.get(gt.apply(s, a), -1)
+                saving = prefix[j] - prefix[k] - gt.actions[a].cost
+                if j > k + 1 and saving > 0 and (best is None or saving > best[0]):
+                    best = (saving, j, a)
+            if best is not None:
+                plan_ = [*plan_[:k], best[2], *plan_[best[1]:]]
+                break
+        else:
+            return plan_
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_hashed_shortcut_finds_what_a_full_scan_finds(rules: RuleSet, seed: int) -> None:
+    _, gt = board(5, 8, 3, seed)
+    steps = first_plan(gt, rules)
+    # Detours for it to cut: every other arm move split in two through a third cell (only a
+    # spanning action undoes that), and a there-and-back move (a loop).
+    detoured: list[int] = []
+    s = gt.init
+    moves = 0
+    for i in steps:
+        a = gt.actions[i]
+        if a.name == "move-arm":
+            moves += 1
+            here, there = a.args
+            away = next(x for x in applicable(gt, s) if gt.actions[x].name == "move-arm"
+                        and gt.actions[x].args[1] != there)
+            via = gt.actions[away].args[1]
+            if moves % 2:
+                legs = [away, act(gt, "move-arm", via, there)]
+            else:
+                legs = [away, act(gt, "move-arm", via, here), i]
+            for x in legs:
+                s = gt.apply(s, x)
+            detoured += legs
+            continue
+        detoured.append(i)
+        s = gt.apply(s, i)
+    assert replays(gt, detoured)
+    got = shortcut(gt, detoured)
+    assert got == scan_shortcut(gt, detoured)
+    assert replays(gt, got) and plan_cost(gt, got) <= plan_cost(gt, steps)

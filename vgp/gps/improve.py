@@ -48,14 +48,23 @@ def replays(gt: GroundTask, steps: list[int]) -> bool:
 
 
 def shortcut(gt: GroundTask, steps: list[int], deadline: float | None = None) -> list[int]:
+    """Cut loops and replace a segment by one cheaper action spanning it, to a fixpoint.
+
+    The spanning action is looked up, not searched for: with a Zobrist hash of the plan's
+    states, an action that deletes only preconditions and adds only new facts turns hash
+    ``h`` into ``h ^ z(action)``, so for each later state the one hash ``h_k ^ h_j`` names the
+    candidates, checked by applying them. Actions of other shapes are tried one by one."""
     plan = list(steps)
+    zob = _Zobrist.of(gt)
     changed = True
     while changed:
         changed = False
         states = [gt.init]
         for i in plan:
             states.append(gt.apply(states[-1], i))
+        hashes = [zob.hash(s) for s in states]
         last = {s: k for k, s in enumerate(states)}
+        last_of_hash = {h: k for k, h in enumerate(hashes)}
         prefix = [0]
         for i in plan:
             prefix.append(prefix[-1] + _cost(gt, i))
@@ -67,19 +76,67 @@ def shortcut(gt: GroundTask, steps: list[int], deadline: float | None = None) ->
                 plan = plan[:k] + plan[j:]
                 changed = True
                 break
-            best: tuple[int, int, int] | None = None  # (saving, j, action)
-            for a in applicable(gt, s):
-                j = last.get(gt.apply(s, a), -1)
-                if j > k + 1:
-                    saving = prefix[j] - prefix[k] - _cost(gt, a)
-                    if saving > 0 and (best is None or saving > best[0]):
-                        best = (saving, j, a)
-            if best is not None:
-                _, j, a = best
+            found: list[tuple[int, int, int]] = []  # (saving, j, action)
+            hk = hashes[k]
+            for h, j in last_of_hash.items():
+                if j <= k + 1:
+                    continue
+                for a in zob.by_z.get(hk ^ h, ()):
+                    if gt.applicable(s, a) and gt.apply(s, a) == states[j]:
+                        found.append((prefix[j] - prefix[k] - _cost(gt, a), j, a))
+            for a in zob.irregular:
+                if gt.applicable(s, a):
+                    j = last.get(gt.apply(s, a), -1)
+                    if j > k + 1:
+                        found.append((prefix[j] - prefix[k] - _cost(gt, a), j, a))
+            best = max((f[0] for f in found), default=0)
+            if best > 0:
+                ties = [f for f in found if f[0] == best]
+                if len(ties) > 1:  # the first in applicable order, as a scan would take
+                    order = {a: n for n, a in enumerate(applicable(gt, s))}
+                    ties.sort(key=lambda f: order[f[2]])
+                _, j, a = ties[0]
                 plan = [*plan[:k], a, *plan[j:]]
                 changed = True
                 break
     return plan
+
+
+@dataclass
+class _Zobrist:
+    """Random 64-bit keys per fact (seeded: the same on every run); the hash of a state is
+    the XOR of its facts' keys. ``by_z``: regular actions (deleting only preconditions,
+    adding only facts that are not preconditions) by the XOR of their effects' keys."""
+
+    keys: list[int]
+    by_z: dict[int, list[int]]
+    irregular: list[int]
+
+    @staticmethod
+    def of(gt: GroundTask) -> _Zobrist:
+        cached = gt.cache.get("zobrist")
+        if cached is None:
+            rng = random.Random(0)
+            keys = [rng.getrandbits(64) for _ in gt.facts]
+            by_z: dict[int, list[int]] = {}
+            irregular: list[int] = []
+            for i, a in enumerate(gt.actions):
+                if a.delete <= a.pre and not (a.add & a.pre) and a.add:
+                    z = 0
+                    for f in a.add | a.delete:
+                        z ^= keys[f]
+                    by_z.setdefault(z, []).append(i)
+                else:
+                    irregular.append(i)
+            cached = gt.cache["zobrist"] = _Zobrist(keys, by_z, irregular)
+        assert isinstance(cached, _Zobrist)
+        return cached
+
+    def hash(self, state: frozenset[int]) -> int:
+        h = 0
+        for f in state:
+            h ^= self.keys[f]
+        return h
 
 
 SKIP = -1
