@@ -450,5 +450,9 @@ def same_costs(gt: GroundTask, task: Task) -> bool:
 def same_mapping(a: Mapping[Any, float], b: Mapping[Any, float]) -> bool:
     if isinstance(a, dict) and isinstance(b, dict):
         return a == b
+    if type(a) is not type(b):
+        return False
+    if "__eq__" in vars(type(a)):  # a computed table that knows what its values depend on
+        return a == b
     # A computed table (e.g. a board's distances) built from equal inputs gives equal values.
-    return type(a) is type(b) and hasattr(a, "__dict__") and vars(a) == vars(b)
+    return hasattr(a, "__dict__") and vars(a) == vars(b)

@@ -105,6 +105,7 @@ class CellDistances(Mapping[FunctionKey, float]):
 
     def __init__(self, sc: MixedPiecesScenario) -> None:
         self._sc = sc
+        self._offset_list: list[tuple[int, int, float]] | None = None
 
     def __getitem__(self, key: FunctionKey) -> float:
         fname, args = key
@@ -126,6 +127,59 @@ class CellDistances(Mapping[FunctionKey, float]):
     def __len__(self) -> int:
         n = self._sc.rows * self._sc.cols
         return n * (n - 1)
+
+    def _geometry(self) -> tuple[int, int, float]:
+        return self._sc.rows, self._sc.cols, self._sc.cell_size
+
+    def __eq__(self, other: object) -> bool:
+        # The board's geometry is all the values depend on: two tables of one board are equal
+        # whatever the blocks, so a replan from another state reuses the grounding's costs.
+        if isinstance(other, CellDistances):
+            return self._geometry() == other._geometry()
+        return super().__eq__(other)
+
+    def __hash__(self) -> int:
+        return hash(self._geometry())
+
+    symmetric = frozenset({"dist"})  # f(a, b) == f(b, a): nearest() serves either argument
+
+    def nearest(self, name: str, origin: str) -> Iterator[tuple[str, float]]:
+        """``(cell, dist(origin, cell))`` for every other cell, in non-decreasing distance.
+
+        Optional protocol of a function table, used by the lifted engine to find "the closest
+        X" by looking outward from ``origin`` and stopping early, instead of scanning every
+        cell; an empty iterator for anything but a cell's ``dist``."""
+        if name != "dist":
+            return iter(())
+        try:
+            r0, c0 = parse_cell_name(origin)
+        except ValueError:
+            return iter(())
+        rows, cols = self._sc.rows, self._sc.cols
+        if not (0 <= r0 < rows and 0 <= c0 < cols):
+            return iter(())
+        return self._nearest(r0, c0)
+
+    def _nearest(self, r0: int, c0: int) -> Iterator[tuple[str, float]]:
+        rows, cols = self._sc.rows, self._sc.cols
+        for dr, dc, d in self._offsets():
+            r, c = r0 + dr, c0 + dc
+            if 0 <= r < rows and 0 <= c < cols:
+                yield f"c-{r}-{c}", d
+
+    def _offsets(self) -> list[tuple[int, int, float]]:
+        # Every offset a board allows, by rounded distance: sorted once (200x200: 160k, 0.2 s).
+        got = self._offset_list
+        if got is None:
+            rows, cols, sc = self._sc.rows, self._sc.cols, self._sc
+            got = sorted(
+                ((dr, dc, float(sc.move_cost((0, 0), (dr, dc))))
+                 for dr in range(-rows + 1, rows) for dc in range(-cols + 1, cols)
+                 if dr or dc),
+                key=lambda o: (o[2], o[0], o[1]),
+            )
+            self._offset_list = got
+        return got
 
 
 def _parse_grid(doc: YamlDoc, key: str) -> Grid:
