@@ -106,3 +106,17 @@ def test_step_limit_ends_an_episode() -> None:
 def test_edit_distance() -> None:
     assert edit_distance("kitten", "sitting") == 3
     assert edit_distance([], ["a"]) == 1 and edit_distance(["a", "b"], ["a", "b"]) == 0
+
+
+class _BlindWorld(SymbolicWorld):
+    """A world whose monitor sees the goal while the true state (say, in the simulator)
+    differs: the report must follow the judge, not the observation."""
+
+    def goal_reached(self) -> bool:
+        return False
+
+
+def test_success_is_judged_by_the_worlds_truth_when_it_has_one() -> None:
+    ad = _demo()
+    r = run_episode(ad, _BlindWorld(ad), Replanner(ad, "replan"), store=False)
+    assert r.steps > 0 and not r.final_state_matches_goal and not r.success

@@ -124,9 +124,13 @@ def run_episode(
         done = [str(a) for a in executed]
         changes = edit_distance(orig, done)
         longest = max(len(orig), len(done), 1)
+        # A simulated world can judge the goal on the true poses, not on what vision saw.
+        judge = getattr(world, "goal_reached", None)
+        matches = bool(judge()) if callable(judge) else adapter.goal_reached(final)
         return EpisodeReport(
-            success, len(executed), travel, planning, sum(d.decision_s for d in decisions),
-            dict(replans), adapter.goal_reached(final), orig, done, changes,
+            success and matches, len(executed), travel, planning,
+            sum(d.decision_s for d in decisions),
+            dict(replans), matches, orig, done, changes,
             1.0 - changes / longest, initial_mm, lines, decisions, reason,
             time.monotonic() - start_wall)
 

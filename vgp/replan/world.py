@@ -38,7 +38,11 @@ class StepReport:
 
 
 class World(Protocol):
-    """The world a plan runs in. Calls come in the order disturb, execute, observe per step."""
+    """The world a plan runs in. Calls come in the order disturb, execute, observe per step.
+
+    A world that knows the truth beyond what the monitor observes (the simulator's poses)
+    may also offer ``goal_reached() -> bool``; the loop's report is then judged by it.
+    """
 
     def disturb(self, index: int, action: Action) -> list[str]:
         """Apply the scheduled and random disturbances due before step ``index``; describe them."""
