@@ -160,7 +160,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         replans = ", ".join(f"{a} {n}" for a, n in report.replans.items())
         print(f"{'success' if report.success else 'FAILED'}: {report.reason}; "
               f"{report.steps} steps, travel {report.travel_mm:.0f} mm "
-              f"(planned {report.initial_travel_mm:.0f}), planning {report.planning_time_s:.3f} s"
+              f"({'tool path, lifts included' if not args.symbolic else 'cell to cell'}; "
+              f"the original plan: {report.initial_travel_mm:.0f} mm cell to cell), "
+              f"planning {report.planning_time_s:.3f} s"
               f", replans: {replans}; plan stability {report.plan_stability:.2f}; "
               f"thr {learner.thr:.2f}")
     return 0 if report.success else 1
