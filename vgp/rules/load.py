@@ -51,6 +51,10 @@ RESERVED = frozenset((*NUMERIC_HEADS, *FORMULA_HEADS, "min", "max", "true", "fal
 FIELDS = (":choice", ":candidate", ":goal", ":if", ":select", ":reject", ":prefer", ":doc")
 
 
+class NeverFires(InputError):
+    """A use of a variable at a type no object of its other uses has: that part never holds."""
+
+
 @dataclass(frozen=True)
 class Signature:
     """What a rule file may name: the domain's types, predicates, functions and operators."""
@@ -78,6 +82,15 @@ class Signature:
         if self.is_a(b, a):
             return True, b
         return False, None
+
+    def join(self, a: str | None, b: str | None) -> str | None:
+        """The most specific type both ``a`` and ``b`` are (None: any object)."""
+        t = a
+        for _ in range(1000):  # bounded, like is_subtype
+            if t is None or self.is_a(b, t):
+                return t
+            t = self.type_parents.get(t)
+        return None
 
 
 def domain_signature(domain_path: str | Path) -> Signature:
@@ -140,6 +153,10 @@ class _Compiler:
         pos = where if isinstance(where, Pos) else where.pos
         return InputError(message, self.path, pos.line, pos.col)
 
+    def never(self, message: str, where: Node | Pos) -> NeverFires:
+        pos = where if isinstance(where, Pos) else where.pos
+        return NeverFires(message, self.path, pos.line, pos.col)
+
     def fresh(self, src: str, t: str | None, pos: Pos) -> str:
         self.counter += 1
         name = f"{src}#{self.counter}"
@@ -157,7 +174,7 @@ class _Compiler:
         if not ast.is_var(term):
             have = self.sig.constants.get(term)
             if not self.sig.is_a(have, t):
-                raise self.error(
+                raise self.never(
                     f"'{term}' is {self.type_text(have)}, but {role} takes {self.type_text(t)}: "
                     "the rule can never fire", pos)
             return
@@ -165,7 +182,7 @@ class _Compiler:
         ok, narrowed = self.sig.meet(cur, t)
         if not ok:
             first, _ = self.var_where[term]
-            raise self.error(
+            raise self.never(
                 f"{ast.source_name(term)} is {self.type_text(cur)} (from {first.line}:{first.col})"
                 f" but {role} takes {self.type_text(t)}: the rule can never fire", pos)
         if narrowed != cur:
@@ -255,9 +272,10 @@ class _Compiler:
             raise self.error("expected a predicate or a connective at the head of the list",
                              node)
         args = node.items[1:]
-        if head in ("and", "or"):
-            parts = tuple(self.formula(a, ctx) for a in args)
-            return mk_and(parts) if head == "and" else mk_or(parts)
+        if head == "and":
+            return mk_and(tuple(self.formula(a, ctx) for a in args))
+        if head == "or":
+            return mk_or(self.branches(args, ctx))
         if head == "not":
             (inner,) = self.args_of(node, 1, "not")
             return negate(self.formula(inner, ctx))
@@ -301,6 +319,41 @@ class _Compiler:
             raise self.error(f"'{head}' is an operator, not a predicate", node)
         raise self.error(f"unknown predicate '{head}' (predicates: "
                          f"{self.known(list(self.sig.predicates) + list(self.derived))})", node)
+
+    def branches(self, args: tuple[Node, ...], ctx: _Ctx) -> tuple[ast.Formula, ...]:
+        """The disjuncts of an ``or``, each typed on its own: a variable that one branch uses
+        as a small container and another as a large one is a container, not a contradiction."""
+        before = dict(self.var_types), dict(self.var_where)
+        scope = dict(ctx.rule_scope) if ctx.rule_scope is not None else None
+        seen: list[tuple[dict[str, str | None], dict[str, tuple[Pos, str | None]]]] = []
+        parts: list[ast.Formula] = []
+        impossible: NeverFires | None = None
+        for a in args:
+            self.var_types, self.var_where = dict(before[0]), dict(before[1])
+            try:
+                parts.append(self.formula(a, ctx))
+            except NeverFires as e:  # this branch can never hold; the others may
+                impossible = impossible or e
+                if ctx.rule_scope is not None and scope is not None:
+                    for v in set(ctx.rule_scope) - set(scope):
+                        del ctx.rule_scope[v]
+                continue
+            seen.append((self.var_types, self.var_where))
+        if not seen:
+            self.var_types, self.var_where = before
+            if impossible is not None:
+                raise impossible
+            return ()
+        # Each variable ends at the most specific type that all branches allow (their join).
+        self.var_types, self.var_where = dict(seen[0][0]), dict(seen[0][1])
+        for types, where in seen[1:]:
+            for v, t in types.items():
+                cur = self.var_types.get(v, t)
+                joined = self.sig.join(cur, t)
+                if v not in self.var_types or joined != cur:
+                    self.var_types[v] = joined
+                    self.var_where[v] = before[1].get(v, where[v])
+        return tuple(parts)
 
     def bind(self, vnode: Node, ctx: _Ctx) -> tuple[dict[str, Term], _Ctx]:
         names = {v: self.fresh(v, t, p) for v, t, p in self.typed_vars(vnode)}

@@ -401,6 +401,8 @@ def _as_list(v: Any) -> list[Any]:
 
 
 def _canonical(text: str) -> str:
+    if not text.lstrip().startswith("("):  # an operator name (operator choices)
+        return text.strip()
     parsed = _atoms(text, "expect")
     if len(parsed) == 1:
         a, p = parsed[0]
@@ -412,7 +414,8 @@ def load_cases(path: str | Path) -> list[Case]:
     """The cases of a YAML rule-test file.
 
     Top-level keys: ``rules`` and ``domain`` (paths relative to the file), optional shared
-    ``functions``, ``symmetric`` and ``objects``, and ``cases``: a list of mappings with ``rule``
+    ``functions``, ``symmetric``, ``objects`` and ``statics`` (facts added to every case's
+    state, e.g. a port's geometry), and ``cases``: a list of mappings with ``rule``
     (one rule alone) or ``choice`` (all the file's rules for that choice), the inputs ``state``,
     ``candidates``, ``goals``, ``goal``, ``stack``, ``objects``, ``functions``, and ``expect``
     with any of ``kept``, ``order``, ``dropped``, ``fired`` (true/false or rule names) and
@@ -431,6 +434,9 @@ def load_cases(path: str | Path) -> list[Case]:
     shared_fns = doc.get("functions") or {}
     symmetric = doc.get("symmetric") or []
     shared_objects = doc.get("objects") or {}
+    shared_state = doc.get("statics") or []  # facts every case shares: the fixed geometry
+    if isinstance(shared_state, str):
+        shared_state = [shared_state]
     out: list[Case] = []
     line = doc.position("cases")[0]
     for i, c in enumerate(cases_data, start=1):
@@ -451,6 +457,9 @@ def load_cases(path: str | Path) -> list[Case]:
         inputs: dict[str, Any] = {k: c[k] for k in _INPUTS if k in c}
         inputs.setdefault("candidates", [])
         inputs.setdefault("state", [])
+        if shared_state:
+            own = inputs["state"]
+            inputs["state"] = [*shared_state, *([own] if isinstance(own, str) else own)]
         inputs["functions"] = {**shared_fns, **(c.get("functions") or {})}
         inputs["symmetric"] = symmetric
         if shared_objects or "objects" in c:

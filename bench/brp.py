@@ -1,0 +1,248 @@
+"""Block relocation (Caserta CVS instances) side by side: relocations and time per class.
+
+    python bench/brp.py [--classes 3x3,3x5,...] [--instances N] [--time-limit 10]
+                        [--anytime-limit 1] [--planners rules,anytime,norules,fd,fd-opt]
+                        [--fd-classes 3x3,3x5,4x4]
+
+Each instance (benchmarks/caserta, read as vgp import-brp does) is planned by:
+- ``rules``: the gps engine steered by domains/port.rules (depth-first in the rules' order,
+  the first plan, then the engine's shortcut pass);
+- ``anytime``: the same with ``--anytime`` improvement, search and improvement bounded by
+  ``--anytime-limit`` seconds after grounding;
+- ``norules``: the gps engine without rules (its default gbfs);
+- ``fd`` / ``fd-opt``: Fast Downward lama-first / A* + LM-cut through unified-planning, on the
+  ``--fd-classes`` only;
+- ``minmax``: no planner, the min-max heuristic played on the stacks in plain Python — what
+  the rules' first plan should equal move for move (tests/rules/test_port_rules.py checks it),
+  and a yardstick on classes whose grounding does not finish.
+Every plan is replayed by the port model's own rules (``PortScenario.replay``, which shares no
+code with the PDDL) and its relocations counted there; a plan that does not replay is an error.
+Times: gps ``time`` is grounding + search (+ improvement), ``ground`` the grounding alone, both
+inside the engine (the domain is parsed once; the scenario-to-task step is in ``build``); FD's
+time is unified-planning's call (translation included). ``--time-limit`` bounds each run,
+grounding included, so the bench ends. The last lines compare class averages with the optimum
+(optima.tsv, classes 3x3..5x4) or the published ant-colony average (5x6..10x10), over the
+instances each planner solved.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from vgp.errors import PlanningError  # noqa: E402
+from vgp.gps.engine import plan  # noqa: E402
+from vgp.gps.ground import ground  # noqa: E402
+from vgp.gps.search import Status  # noqa: E402
+from vgp.model.brp import parse_caserta, read_caserta  # noqa: E402
+from vgp.model.port import PortScenario  # noqa: E402
+from vgp.rules import RulePolicy, load_rules  # noqa: E402
+from vgp.rules.ast import RuleSet  # noqa: E402
+from vgp.solve import Problem, domain_file, solve, task_from_data  # noqa: E402
+
+DATA = ROOT / "benchmarks" / "caserta"
+RULES = ROOT / "domains" / "port.rules"
+CLASSES = ("3x3", "3x5", "4x4", "4x6", "5x4", "5x6", "5x8", "6x6", "10x10")
+# Best published heuristic class averages (ant colony, Jovanovic, Tuba & Voss 2019; see
+# benchmarks/caserta/README.md) for the classes without optima in optima.tsv.
+ACO = {"5x6": 22.15, "5x8": 27.73, "6x6": 31.05, "10x10": 113.45}
+PLANNERS = ("rules", "anytime", "norules", "fd", "fd-opt", "minmax")
+NEVER = 10**6  # an empty stack's earliest retrieval
+
+
+@dataclass
+class Row:
+    cls: str
+    instance: str
+    planner: str
+    status: str  # solved | timeout | unsolvable | error
+    relocations: int | None
+    time_s: float
+    ground_s: float | None = None
+    build_s: float = 0.0
+    first: int | None = None  # gps: the first plan's relocations, before improvement
+    nodes: int | None = None
+
+
+def instances(cls: str, limit: int | None) -> list[Path]:
+    files = sorted((DATA / cls).glob("*.dat"), key=lambda p: int(p.stem.rsplit("-", 1)[1]))
+    return files[:limit] if limit else files
+
+
+def optima() -> dict[str, int]:
+    with open(DATA / "optima.tsv", encoding="utf-8") as f:
+        rows = list(csv.reader(f, delimiter="\t"))
+    return {name: int(v) for name, v in rows[1:]}
+
+
+def relocations(sc: PortScenario, steps: list[tuple[str, tuple[str, ...]]]) -> int:
+    """The plan's relocations by the port model's own replay (raises if it breaks a rule)."""
+    states, cost = sc.replay(steps)
+    if not sc.goal_reached(states[-1]):
+        raise PlanningError("the plan does not retrieve every container")
+    return cost
+
+
+def run_gps(sc: PortScenario, problem: Problem, rules: RuleSet | None, time_limit: float,
+            anytime: float | None) -> Row:
+    """Ground (timed apart), then plan; ``anytime``: the improvement budget in seconds."""
+    start = time.monotonic()
+    limit = anytime if anytime is not None else time_limit
+    try:
+        gt = ground(problem.task, deadline=start + time_limit)
+    except TimeoutError:
+        return Row(sc.name, "", "", "timeout", None, time.monotonic() - start)
+    ground_s = time.monotonic() - start
+    if rules is not None:
+        policy: RulePolicy | None = RulePolicy(rules)
+        strategy = "dfs"
+    else:
+        policy, strategy = None, "gbfs"
+    res = plan(problem.task, strategy, max(0.0, limit - ground_s) if anytime is None else limit,
+               policy=policy, anytime=anytime is not None, grounded=gt)
+    elapsed = ground_s + res.time_s
+    if res.status is not Status.SOLVED:
+        return Row(sc.name, "", "", res.status.value, None, elapsed, ground_s, nodes=res.nodes)
+    steps = [(a.name, tuple(a.args)) for a in res.plan]
+    return Row(sc.name, "", "", "solved", relocations(sc, steps), elapsed, ground_s,
+               first=res.first_cost, nodes=res.nodes)
+
+
+def min_max(stacks: list[list[int]], max_height: int) -> int:
+    """Relocations of min-max (Caserta, Voss & Sniedovich 2011) on the restricted BRP: the
+    topmost blocker goes to the stack whose earliest retrieval is the earliest after its own,
+    else to the one whose earliest retrieval is the latest; ties by height."""
+    piles = [list(s) for s in stacks]
+    moves = 0
+    for k in range(1, sum(len(s) for s in piles) + 1):
+        s = next(i for i, p in enumerate(piles) if k in p)
+        while piles[s][-1] != k:
+            b = piles[s].pop()
+
+            def key(j: int, b: int = b) -> tuple[int, int, int]:
+                e = min(piles[j], default=NEVER)
+                return (0, e, len(piles[j])) if e > b else (1, -e, len(piles[j]))
+
+            room = [j for j in range(len(piles)) if j != s and len(piles[j]) < max_height]
+            piles[min(room, key=key)].append(b)
+            moves += 1
+        piles[s].pop()
+    return moves
+
+
+def run_min_max(sc: PortScenario, path: Path) -> Row:
+    start = time.monotonic()
+    moves = min_max(parse_caserta(path.read_text(encoding="utf-8"), path), sc.max_height)
+    return Row(sc.name, "", "minmax", "solved", moves, time.monotonic() - start)
+
+
+def run_fd(sc: PortScenario, problem: Problem, planner: str, time_limit: float) -> Row:
+    out = solve(problem, planner, time_limit, check=False)
+    if out.status != "solved":
+        return Row(sc.name, "", planner, out.status, None, out.time_s, nodes=out.nodes)
+    steps = [(a.name, tuple(a.args)) for a in out.plan]
+    return Row(sc.name, "", planner, "solved", relocations(sc, steps), out.time_s,
+               nodes=out.nodes)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--classes", default=",".join(CLASSES))
+    ap.add_argument("--instances", type=int, default=None, help="the first N of each class")
+    ap.add_argument("--time-limit", type=float, default=10.0, help="[s] per run, grounding in")
+    ap.add_argument("--anytime-limit", type=float, default=1.0,
+                    help="[s] time limit of the anytime runs (vgp solve --anytime --time-limit)")
+    ap.add_argument("--planners", default=",".join(PLANNERS))
+    ap.add_argument("--fd-classes", default="3x3,3x5,4x4")
+    ap.add_argument("--quiet", action="store_true", help="only the summary")
+    args = ap.parse_args(argv)
+    classes = [c for c in args.classes.split(",") if c]
+    planners = [p for p in args.planners.split(",") if p]
+    for p in planners:
+        if p not in PLANNERS:
+            ap.error(f"unknown planner {p!r} (known: {', '.join(PLANNERS)})")
+    fd_classes = set(args.fd_classes.split(","))
+    dpath = domain_file("port")
+    rules = load_rules(RULES, dpath)
+    best = optima()
+
+    runners: dict[str, Callable[[PortScenario, Problem, Path], Row]] = {
+        "rules": lambda sc, pb, _: run_gps(sc, pb, rules, args.time_limit, None),
+        "anytime": lambda sc, pb, _: run_gps(sc, pb, rules, args.time_limit, args.anytime_limit),
+        "norules": lambda sc, pb, _: run_gps(sc, pb, None, args.time_limit, None),
+        "fd": lambda sc, pb, _: run_fd(sc, pb, "fd", args.time_limit),
+        "fd-opt": lambda sc, pb, _: run_fd(sc, pb, "fd-opt", args.time_limit),
+        "minmax": lambda sc, pb, path: run_min_max(sc, path),
+    }
+    rows: list[Row] = []
+    if not args.quiet:
+        print(f"{'instance':<18} {'planner':<8} {'status':<9} {'reloc':>5} {'first':>5} "
+              f"{'opt':>4} {'time':>8} {'ground':>8} {'build':>6}")
+    for cls in classes:
+        for path in instances(cls, args.instances):
+            t0 = time.monotonic()
+            sc = read_caserta(path)
+            data = sc.problem()
+            problem = Problem(dpath, task_from_data(dpath, data), data, sc)
+            build = time.monotonic() - t0
+            for p in planners:
+                if p.startswith("fd") and cls not in fd_classes:
+                    continue
+                try:
+                    row = runners[p](sc, problem, path)
+                except PlanningError as e:
+                    row = Row(sc.name, "", p, "error", None, 0.0)
+                    print(f"{path.name} {p}: {e}", file=sys.stderr)
+                row.cls, row.instance, row.planner, row.build_s = cls, path.name, p, build
+                rows.append(row)
+                if not args.quiet:
+                    g = f"{row.ground_s:8.3f}" if row.ground_s is not None else " " * 8
+                    print(f"{row.instance:<18} {p:<8} {row.status:<9} "
+                          f"{row.relocations if row.relocations is not None else '-':>5} "
+                          f"{row.first if row.first is not None else '-':>5} "
+                          f"{best.get(row.instance, '-'):>4} {row.time_s:8.3f} {g} "
+                          f"{build:6.3f}", flush=True)
+    summary(rows, best, classes, planners)
+    return 0
+
+
+def summary(rows: list[Row], best: dict[str, int], classes: list[str], planners: list[str]
+            ) -> None:
+    print()
+    print(f"{'class':<6} {'planner':<8} {'solved':>7} {'reloc':>7} {'opt':>7} {'gap':>7} "
+          f"{'ACO':>6} {'first':>7} {'mean t':>7} {'max t':>7} {'ground':>7}")
+    for cls in classes:
+        for p in planners:
+            mine = [r for r in rows if r.cls == cls and r.planner == p]
+            if not mine:
+                continue
+            ok = [r for r in mine if r.status == "solved" and r.relocations is not None]
+            line = f"{cls:<6} {p:<8} {len(ok):>3}/{len(mine):<3}"
+            if ok:
+                mean = statistics.fmean(r.relocations or 0 for r in ok)
+                opts = [best[r.instance] for r in ok if r.instance in best]
+                opt = f"{statistics.fmean(opts):7.3f}" if len(opts) == len(ok) else " " * 7
+                gap = (f"{100 * (mean / statistics.fmean(opts) - 1):+6.2f}%"
+                       if len(opts) == len(ok) and statistics.fmean(opts) > 0 else " " * 7)
+                firsts = [r.first for r in ok if r.first is not None]
+                first = f"{statistics.fmean(firsts):7.3f}" if len(firsts) == len(ok) else " " * 7
+                grounds = [r.ground_s for r in ok if r.ground_s is not None]
+                gr = f"{statistics.fmean(grounds):7.3f}" if grounds else " " * 7
+                aco = f"{ACO[cls]:6.2f}" if cls in ACO else " " * 6
+                times = [r.time_s for r in ok]
+                line += (f" {mean:7.3f} {opt} {gap} {aco} {first} {statistics.fmean(times):7.3f}"
+                         f" {max(times):7.3f} {gr}")
+            print(line)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

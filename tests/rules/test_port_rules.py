@@ -1,0 +1,164 @@
+"""domains/port.rules at work: the rules' first plan is the min-max heuristic of the block
+relocation literature, played move for move by a plain-Python reference; plans on general
+ports (inserts, returns, large containers, travel cost) replay by the port model's rules.
+
+The rule-level cases (one small state per rule) are in port_rules.yaml, run by
+test_rule_cases.py.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import pytest
+
+from vgp.gps.engine import plan
+from vgp.gps.search import Status
+from vgp.model.brp import brp_scenario, parse_caserta
+from vgp.model.port import PortScenario, load_port
+from vgp.model.yamlio import load_yaml
+from vgp.rules import RulePolicy, load_rules
+from vgp.solve import domain_file, task_from_data
+
+ROOT = Path(__file__).resolve().parent.parent.parent
+CASERTA = ROOT / "benchmarks" / "caserta"
+DOMAIN = domain_file("port")
+RULES = load_rules(ROOT / "domains" / "port.rules", DOMAIN)
+NEVER = 10**6  # an empty stack's earliest retrieval
+
+
+def min_max(stacks: Sequence[Sequence[int]], max_height: int) -> int:
+    """Relocations of the restricted BRP by min-max (Caserta, Voss & Sniedovich 2011): the
+    topmost blocker of the next container goes to the stack whose earliest retrieval is the
+    earliest one after its own, else to the stack whose earliest retrieval is the latest;
+    ties by height (the rest, empty stacks, are symmetric)."""
+    piles = [list(s) for s in stacks]
+    moves = 0
+    for k in range(1, sum(len(s) for s in piles) + 1):
+        s = next(i for i, p in enumerate(piles) if k in p)
+        while piles[s][-1] != k:
+            b = piles[s].pop()
+
+            def key(j: int, b: int = b) -> tuple[int, int, int]:
+                e = min(piles[j], default=NEVER)
+                return (0, e, len(piles[j])) if e > b else (1, -e, len(piles[j]))
+
+            to = min((j for j in range(len(piles)) if j != s and len(piles[j]) < max_height),
+                     key=key)
+            piles[to].append(b)
+            moves += 1
+        piles[s].pop()
+    return moves
+
+
+def solve_with_rules(sc: PortScenario) -> tuple[int, int, list[tuple[str, tuple[str, ...]]]]:
+    """(first plan's cost, final cost, plan) of the rule-guided engine."""
+    task = task_from_data(DOMAIN, sc.problem())
+    res = plan(task, "dfs", 60, policy=RulePolicy(RULES))
+    assert res.status is Status.SOLVED, sc.name
+    assert res.first_cost is not None and res.cost is not None
+    return res.first_cost, res.cost, [(a.name, tuple(a.args)) for a in res.plan]
+
+
+def caserta(cls: str, k: int) -> list[list[int]]:
+    path = CASERTA / cls / f"data{cls.replace('x', '-')}-{k}.dat"
+    return parse_caserta(path.read_text(encoding="utf-8"), path)
+
+
+CASES = [("3x3", k) for k in range(1, 41, 3)] + [("4x4", k) for k in (1, 5, 9)] + [("3x5", 2)]
+
+
+@pytest.mark.parametrize(("cls", "k"), CASES, ids=[f"{c}-{k}" for c, k in CASES])
+def test_first_plan_is_min_max(cls: str, k: int) -> None:
+    stacks = caserta(cls, k)
+    sc = brp_scenario(stacks, f"{cls}-{k}")
+    first, cost, steps = solve_with_rules(sc)
+    assert first == min_max(stacks, sc.max_height)
+    states, replayed = sc.replay(steps)
+    assert sc.goal_reached(states[-1]) and replayed == cost <= first
+
+
+def test_min_max_reference_on_a_hand_case() -> None:
+    # 3 above 1 goes onto 4 (it leaves before 4), not onto 2: then 1, 2, 3, 4 leave in turn
+    assert min_max([[1, 3], [2], [4]], 4) == 1
+    # the only other stack holds 2: 3 covers it and moves again, to the emptied stack
+    assert min_max([[1, 3], [2]], 3) == 2
+    # a full stack is no destination: 4 covers 2 and moves again; 6 covers 3: three moves
+    assert min_max([[1, 4], [2], [5, 3, 6]], 3) == 3
+
+
+def test_rules_beat_no_rules_on_relocations() -> None:
+    """Class 3x3, a third of it: the rules' plans relocate less in total than the
+    domain-independent engine's (which does not know that a blocker should not cover a
+    container retrieved soon)."""
+    with_rules = without = 0
+    for k in range(1, 41, 3):
+        sc = brp_scenario(caserta("3x3", k), f"3x3-{k}")
+        with_rules += solve_with_rules(sc)[1]
+        res = plan(task_from_data(DOMAIN, sc.problem()), "gbfs", 60)
+        assert res.cost is not None
+        without += res.cost
+    assert with_rules < without
+
+
+PORT_YAML = """
+domain: port
+cost: {cost}
+cell_size: 0.1
+depth: 2
+width: 4
+max_height: 3
+relocations: free
+containers: {{A: small, B: small, C: small, D: small, E: small, L: large, M: large, N: small}}
+ship: [M, N]
+bays: |
+  .  .  .  .
+  B  .  .  .
+  A  C  L  L
+
+  .  .  .  .
+  .  E  .  .
+  .  D  .  .
+insert: [M, N]
+return: [C]
+retrieve: [D, A]
+"""
+
+
+@pytest.mark.parametrize("cost", ["travel", "relocations"])
+def test_general_port_with_rules(tmp_path: Path, cost: str) -> None:
+    """Inserts (a large one among them), a return and ordered retrievals, both cost models:
+    the plan replays by the port model's rules, D and A each need one relocation of what
+    stands on them (E, B), and nothing else is relocated."""
+    f = tmp_path / "port.yaml"
+    f.write_text(PORT_YAML.format(cost=cost), encoding="utf-8")
+    sc = load_port(load_yaml(f))
+    _, cost_value, steps = solve_with_rules(sc)
+    states, replayed = sc.replay(steps)
+    assert sc.goal_reached(states[-1]) and replayed == cost_value
+    moved = [args[0] for name, args in steps if name.startswith("relocate")]
+    assert sorted(moved) == ["b", "e"]
+    kinds = [name.split("-")[0] for name, _ in steps]
+    # arrivals come last: nothing that arrives is in anybody's way
+    assert kinds[-2:] == ["insert", "insert"]
+
+
+def test_or_branches_are_typed_each_on_its_own() -> None:
+    """``(or (small-at ?c ?p) (large-at ?c ?p))`` is a container in either size (the port
+    rules' ``in-stack``); a branch that contradicts the candidate's type is dropped, and only
+    a rule whose every branch is impossible is refused."""
+    from vgp.errors import InputError
+    from vgp.rules.load import domain_signature, load_rules_text
+
+    sig = domain_signature(DOMAIN)
+    head = "(define (control-rules port) (:rule r :choice goal :candidate (on-ship ?c) :select "
+    rules = load_rules_text(head + "(exists (?p - slot) (or (small-at ?c ?p) (large-at ?c ?p)))))",
+                            sig)
+    assert rules.names == ["r"]
+    ok = "(:rule r :choice operator :candidate return-large :goal (free ?p) :prefer "
+    load_rules_text("(define (control-rules port) " + ok
+                    + "(exists (?c - large) (or (small-at ?c ?p) (large-at ?c ?p)))))", sig)
+    with pytest.raises(InputError, match="can never fire"):
+        load_rules_text("(define (control-rules port) " + ok
+                        + "(exists (?c - large) (or (small-at ?c ?p) (to-return ?p)))))", sig)
