@@ -46,11 +46,19 @@ def cmd_solve(args: argparse.Namespace) -> int:
             policy = RulePolicy(load_rules(rules_path, problem.domain_path), trace=args.trace)
     # Rules steer the depth-first regime; without them greedy best-first is the default.
     strategy = args.strategy or ("dfs" if policy is not None else "gbfs")
-    out = solve(problem, args.planner, args.time_limit, strategy, anytime=args.anytime,
-                policy=policy)
+    if args.planner == "gps" and (args.strategy == "lifted" or (
+            args.strategy is None and policy is not None and _too_big_to_ground(problem))):
+        from vgp.gps.lifted_solve import solve_lifted
+
+        out = solve_lifted(problem, policy.rules if policy else None, args.time_limit)
+    else:
+        out = solve(problem, args.planner, args.time_limit, strategy, anytime=args.anytime,
+                    policy=policy)
+    if out.valid:  # lifted plans say "vgp replay"; the others went through unified-planning
+        out.extra.setdefault("validated_by", "unified-planning")
     if policy is not None:
         out.extra["rules"] = str(rules_path)
-        out.extra["rule_firings"] = policy.firings
+        out.extra.setdefault("rule_firings", policy.firings)
         if args.trace and policy.trace is not None:
             from vgp.rules import format_trace
 
@@ -70,6 +78,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
             sys.stdout.write(text)
         return EXIT_OK
     return EXIT_NO_PLAN
+
+
+def _too_big_to_ground(problem: Any) -> bool:
+    from vgp.gps.lifted_solve import prefer_lifted
+
+    return prefer_lifted(problem.task)
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -130,15 +144,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("solve", help="plan for a scenario or a PDDL domain and problem",
                        description="Plan for SCENARIO.yaml, or DOMAIN.pddl PROBLEM.pddl; the plan "
-                       "is validated by unified-planning before it is printed (IPC form).")
+                       "is validated by unified-planning before it is printed (IPC form); "
+                       "lifted plans (large boards) by vgp's replay of every action.")
     s.add_argument("inputs", nargs="+", metavar="FILE",
                    help="SCENARIO.yaml, or DOMAIN.pddl PROBLEM.pddl")
     s.add_argument("--planner", choices=sorted(PLANNERS), default="gps",
                    help="gps: vgp's means-ends engine (default); fd: Fast Downward lama-first; "
                    "fd-opt: Fast Downward A* with LM-cut")
-    s.add_argument("--strategy", choices=sorted(STRATEGIES), default=None,
+    s.add_argument("--strategy", choices=sorted([*STRATEGIES, "lifted"]), default=None,
                    help="gps search: dfs (backtracking in the rules' order; default with rules) "
-                   "or gbfs (greedy best-first; default without rules)")
+                   "or gbfs (greedy best-first; default without rules); lifted: rule-guided "
+                   "means-ends without grounding (default with rules when grounding would "
+                   "exceed 100,000 actions: boards of 18x18 and up; no --anytime/--trace), "
+                   "its plan checked by replaying it on the task instead of by "
+                   "unified-planning (JSON: validated_by)")
     rules = s.add_mutually_exclusive_group()
     rules.add_argument("--rules", metavar="FILE",
                        help="control rules (default: the domain's .rules file beside it)")

@@ -1,0 +1,985 @@
+"""Lifted means-ends planning guided by control rules: boards too large to ground.
+
+Grounding a 200x200 mixed-pieces board gives 1.6e9 arm moves, so this engine never grounds.
+The state is a mutable set of facts with indexes by predicate and by argument position; an
+operator instance is found by unifying one of its add effects with the goal (PRODIGY-style
+means-ends), and its other parameters are left free: the candidates of a choice point are a
+*space* (the operator's free parameters, or the pending goals of a predicate, under the
+constraints the rules added), never a list. The rules' select / reject / prefer are evaluated
+on that space by joining their formulas against the state (``vgp.rules.evaluate``), and a
+``(min E ...)`` key whose first term is a function of two objects ("the closest empty cell to
+?a") is answered by asking the function table for objects in increasing value from the bound
+one (its optional ``nearest(name, origin)``; ``symmetric``: names with f(a, b) == f(b, a)) and
+stopping at the first value worse than the best found. Without that method, or when few
+objects qualify, the space is scanned.
+
+Semantics follow :mod:`vgp.rules.policy` with two differences: ties the rules leave are broken
+by generation order (there is no h_add estimate without a grounding), and a ``(min K1 K2)``
+key is minimised term by term over the joint bindings (a binding whose K1 is best but K2
+undefined hides others; the shipped rules never meet it). The descent mirrors
+:func:`vgp.gps.search.means_ends`: from the top-level goal the rules prefer, the first instance
+that is not a goal loop is applied when applicable, else its missing preconditions are
+subgoaled; the first applicable instance reached is applied and the descent starts over from
+the new state (``commit=False``, the ground engine's regime), or (``commit=True``) the same
+descent continues until its top-level goal holds, re-deciding only below it.
+
+A key ``(if F a b)`` with constant branches is answered by asking whether some candidate
+satisfies the cheaper side. Only each decision's best candidate is found that way; its
+alternatives (asked for after a goal loop or a dead end) are enumerated and fully ordered,
+which is slow on a large board, and so is planning without rules: there every choice is a
+full enumeration.
+
+Every plan is replayed by :func:`replay` on a plain set of facts before it is returned.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass, field, replace
+from typing import Any, cast
+
+from vgp.gps.ground import GroundTask
+from vgp.gps.task import Atom, Operator, Task, gc_paused, is_var, substitute
+from vgp.model.plan import Action
+from vgp.rules import ast
+from vgp.rules.ast import Action as RuleAction
+from vgp.rules.ast import Choice, Rule, RuleSet
+from vgp.rules.evaluate import Env, Evaluator, GoalAtom, View, match
+
+Args = tuple[str, ...]
+Key = tuple[float, ...]
+PROBE = 48  # fewer qualifying objects than this: scan them rather than look outward
+
+
+class LiftedState:
+    """Facts with incremental indexes: per predicate, and per (predicate, position, value).
+
+    Serves :class:`vgp.rules.evaluate.Evaluator` in place of a ground state's index (the same
+    ``by_pred`` / ``lookup`` / ``in`` interface, atoms instead of fact ids)."""
+
+    def __init__(self, atoms: Iterable[Atom] = ()) -> None:
+        self.atoms: set[Atom] = set()
+        self.by_pred: dict[str, dict[Args, None]] = {}
+        self._by_pos: dict[tuple[str, int], dict[str, dict[Args, None]]] = {}
+        for a in atoms:
+            self.add(a)
+
+    def __contains__(self, atom: object) -> bool:
+        return atom in self.atoms
+
+    def __len__(self) -> int:
+        return len(self.atoms)
+
+    def add(self, atom: Atom) -> None:
+        if atom in self.atoms:
+            return
+        self.atoms.add(atom)
+        pred, args = atom[0], atom[1:]
+        self.by_pred.setdefault(pred, {})[args] = None
+        for i, v in enumerate(args):
+            self._by_pos.setdefault((pred, i), {}).setdefault(v, {})[args] = None
+
+    def remove(self, atom: Atom) -> None:
+        if atom not in self.atoms:
+            return
+        self.atoms.discard(atom)
+        pred, args = atom[0], atom[1:]
+        del self.by_pred[pred][args]
+        for i, v in enumerate(args):
+            del self._by_pos[(pred, i)][v][args]
+
+    def lookup(self, pred: str, pos: int, value: str) -> Iterable[Args]:
+        index = self._by_pos.get((pred, pos))
+        if index is None:
+            return ()
+        return index.get(value, ())
+
+
+class _LiftedEvaluator(Evaluator):
+    """The rules' evaluator over a lifted state; pending goals come from an index kept up to
+    date as actions apply (the ground evaluator filters every goal of the predicate)."""
+
+    pending: dict[bool, LiftedState]
+
+    def _source(self, f: ast.Atom | ast.GoalRef, view: View) -> Any:
+        if isinstance(f, ast.GoalRef) and f.kind is ast.GoalKind.PENDING:
+            return self.pending[f.positive]
+        return super()._source(f, view)
+
+
+class _Identity:
+    """``fact_id`` of the evaluator's ground task: here a fact is its own id."""
+
+    def get(self, atom: Atom, default: object = None) -> Atom:
+        return atom
+
+
+@dataclass
+class _LiftedTask:
+    """What :class:`Evaluator` reads of a ground task, for a lifted one."""
+
+    task: Task
+    fact_id: _Identity = field(default_factory=_Identity)
+    facts: tuple[Atom, ...] = ()
+
+
+@dataclass
+class _Group:
+    """Candidates of one kind: a goal predicate (``op`` False) or an operator's instances.
+
+    ``vars`` are the positions' canonical variables, ``fixed`` the values known (from the
+    goal the instance achieves), ``conds`` the constraints on the others; ``explicit`` lists
+    the candidates once a select has narrowed them to a few."""
+
+    op: bool
+    name: str
+    positive: bool
+    vars: tuple[str, ...]
+    fixed: Env
+    conds: tuple[ast.Formula, ...] = ()
+    explicit: list[Env] | None = None
+
+
+@dataclass
+class _Prepared:
+    """A rule rewritten over one group's canonical variables."""
+
+    rule: Rule
+    formula: tuple[ast.Formula, ...]  # conjuncts of :if, the action's formula, pattern tests
+    keys: tuple[ast.Expr, ...]
+    own: tuple[str, ...]  # the rule's variables besides the candidate's and the goal's
+
+
+@dataclass
+class LiftedResult:
+    status: str  # solved | unsolvable | timeout
+    plan: list[Action]
+    cost: int | None
+    time_s: float
+    steps: int = 0
+    valid: bool = False
+    message: str = ""
+    decisions: dict[str, int] = field(default_factory=dict)
+    firings: dict[str, int] = field(default_factory=dict)
+
+
+class LiftedPlanner:
+    """Plans one task by lifted means-ends descent under a rule set."""
+
+    def __init__(self, task: Task, rules: RuleSet | None) -> None:
+        self.task = task
+        self.rules = rules.rules if rules is not None else []
+        self.functions: Mapping[tuple[str, tuple[str, ...]], float] = task.functions
+        self.nearest: Callable[[str, str], Iterator[tuple[str, float]]] | None = getattr(
+            task.functions, "nearest", None)
+        self.symmetric: frozenset[str] = frozenset(getattr(task.functions, "symmetric", ()))
+        self.pred_types = _predicate_types(task.operators)
+        var_types: dict[str, str | None] = dict(rules.var_types if rules is not None else {})
+        for op in task.operators:
+            for v, t in op.params:
+                var_types[_op_var(op.name, v)] = t
+        for pred, types in self.pred_types.items():
+            for i, t in enumerate(types):
+                var_types[_goal_var(pred, i)] = t
+        self.var_types = var_types
+        self.ev = _LiftedEvaluator(cast(GroundTask, _LiftedTask(task)), var_types)
+        self.achievers: dict[tuple[str, bool], list[tuple[Operator, tuple[str, ...]]]] = {}
+        for op in task.operators:
+            for p in op.add:
+                self.achievers.setdefault((p[0], True), []).append((op, p[1:]))
+            for p in op.delete:
+                self.achievers.setdefault((p[0], False), []).append((op, p[1:]))
+        self.firings: dict[str, int] = {r.name: 0 for r in self.rules}
+        self._by_choice = {c: [r for r in self.rules if r.choice is c] for c in Choice}
+        self.counts: dict[str, int] = {}
+        self._prepared: dict[tuple[str, bool, str, bool], _Prepared | None] = {}
+        self._compiled: dict[tuple[int, frozenset[str]], tuple[Any, Any]] = {}
+        self._conj_cache: dict[tuple[int, ...], tuple[ast.And, tuple[ast.Formula, ...]]] = {}
+        self._typed: dict[str | None, frozenset[str]] = {}
+        self._neg_cache: dict[int, tuple[ast.Formula, ast.Formula]] = {}
+        self.state = LiftedState(task.init)
+        self._goal_pos = frozenset(task.goal)
+        self._goal_neg = frozenset(task.goal_neg)
+        self.ev.pending = {
+            True: LiftedState(g for g in task.goal if g not in self.state),
+            False: LiftedState(g for g in task.goal_neg if g in self.state)}
+        self._top: list[_Group] | None = None
+        self._goals: list[GoalAtom] = [(g, True) for g in task.goal] + [
+            (g, False) for g in task.goal_neg]
+
+    # ------------------------------------------------------------ the descent
+
+    def solve(self, time_limit: float | None = None, max_steps: int | None = None,
+              commit: bool = False) -> LiftedResult:
+        start = time.monotonic()
+        deadline = None if time_limit is None else start + time_limit
+        plan: list[tuple[Operator, Env]] = []
+        limit = max_steps if max_steps is not None else 50 * (len(self._goals) + 10)
+        status, message = "solved", ""
+        top: GoalAtom | None = None
+        while True:
+            if deadline is not None and time.monotonic() > deadline:
+                status, message = "timeout", "gave up at the time limit"
+                break
+            if len(plan) >= limit:
+                status, message = "timeout", f"gave up after {limit} actions"
+                break
+            if top is not None and self._holds_goal(top):
+                top = None
+            visited: set[GoalAtom] = set()
+            leaf: tuple[Operator, Env] | None = None
+            if top is not None:  # commit: keep descending for the same top-level goal
+                visited.add(top)
+                leaf = self._achieve(top, (), visited)
+            if leaf is None:
+                top = None
+                if all(self._holds_goal(g) for g in self._goals):
+                    break
+                for g in self._decide_goals(self._top_groups(), None, ()):
+                    if g in visited:
+                        continue
+                    visited.add(g)
+                    leaf = self._achieve(g, (), visited)
+                    if leaf is not None:
+                        top = g if commit else None
+                        break
+            if leaf is None:
+                status, message = "unsolvable", "no applicable action reached by the descent"
+                break
+            self._apply(*leaf)
+            plan.append(leaf)
+        actions = [Action(op.name, tuple(b[v] for v in op.variables)) for op, b in plan]
+        res = LiftedResult(status, actions if status == "solved" else [], None,
+                           time.monotonic() - start, len(plan), message=message,
+                           decisions=dict(self.counts), firings=dict(self.firings))
+        if status == "solved":
+            ok, cost, why = replay(self.task, actions)
+            res.valid, res.cost = ok, cost
+            if not ok:
+                res.status, res.message = "error", f"replay: {why}"
+        res.time_s = time.monotonic() - start
+        return res
+
+    def _holds_goal(self, g: GoalAtom) -> bool:
+        return (g[0] in self.state) == g[1]
+
+    def _achieve(self, goal: GoalAtom, stack: tuple[GoalAtom, ...],
+                 visited: set[GoalAtom]) -> tuple[Operator, Env] | None:
+        atom, positive = goal
+        groups: list[_Group] = []
+        for op, eff in self.achievers.get((atom[0], positive), []):
+            fixed = match(tuple(_op_var(op.name, t) if is_var(t) else t for t in eff),
+                          atom[1:], {})
+            if fixed is None:
+                continue
+            groups.append(_Group(True, op.name, True,
+                                 tuple(_op_var(op.name, v) for v in op.variables), fixed))
+        ops = {op.name: op for op in self.task.operators}
+        for grp, cand in self._decide(Choice.BINDINGS, groups, goal, stack):
+            op = ops[grp.name]
+            binding = {v: cand[_op_var(op.name, v)] for v in op.variables}
+            if any(binding.get(a, a) != binding.get(b, b) for a, b in op.eq) or any(
+                    binding.get(a, a) == binding.get(b, b) for a, b in op.neq):
+                continue
+            missing: list[GoalAtom] = [(substitute(p, binding), True) for p in op.pre
+                                       if substitute(p, binding) not in self.state]
+            missing += [(substitute(p, binding), False) for p in op.neg
+                        if substitute(p, binding) in self.state]
+            if not missing:
+                return op, binding
+            if goal in missing or any(m in stack for m in missing):
+                self._count("goal-loop")
+                continue
+            sub_groups = [_Group(False, m[0][0], m[1], _goal_vars(m[0]),
+                                 dict(zip(_goal_vars(m[0]), m[0][1:], strict=True)))
+                          for m in missing]
+            below = (*stack, goal)
+            for sub in self._decide_goals(sub_groups, goal, below):
+                if sub in visited:
+                    continue
+                visited.add(sub)
+                leaf = self._achieve(sub, below, visited)
+                if leaf is not None:
+                    return leaf
+            return None
+        return None
+
+    def _apply(self, op: Operator, binding: Env) -> None:
+        pending = self.ev.pending
+        for p in op.delete:
+            a = substitute(p, binding)
+            self.state.remove(a)
+            if a in self._goal_pos:
+                pending[True].add(a)
+            if a in self._goal_neg:
+                pending[False].remove(a)
+        for p in op.add:
+            a = substitute(p, binding)
+            self.state.add(a)
+            if a in self._goal_pos:
+                pending[True].remove(a)
+            if a in self._goal_neg:
+                pending[False].add(a)
+
+    def _top_groups(self) -> list[_Group]:
+        if self._top is None:
+            self._top = self._make_top_groups()
+        return self._top
+
+    def _make_top_groups(self) -> list[_Group]:
+        groups: dict[tuple[str, bool], _Group] = {}
+        for atom, positive in self._goals:
+            if (atom[0], positive) in groups:
+                continue
+            vs = _goal_vars(atom)
+            ref = ast.GoalRef(ast.GoalKind.PENDING, atom[0], vs, positive, frozenset(vs))
+            groups[(atom[0], positive)] = _Group(False, atom[0], positive, vs, {}, (ref,))
+        return list(groups.values())
+
+    def _decide_goals(self, groups: list[_Group], current: GoalAtom | None,
+                      stack: tuple[GoalAtom, ...]) -> Iterator[GoalAtom]:
+        for grp, cand in self._decide(Choice.GOAL, groups, current, stack):
+            yield (grp.name, *(cand[v] for v in grp.vars)), grp.positive
+
+    # ------------------------------------------------------------ one choice point
+
+    def _decide(self, choice: Choice, groups: list[_Group], current: GoalAtom | None,
+                stack: tuple[GoalAtom, ...]) -> Iterator[tuple[_Group, Env]]:
+        """The candidates of ``groups``, best first by the rules for ``choice``."""
+        self._count(choice.value)
+        view = View(cast(frozenset[int], self.state), current, stack,
+                    facts=cast(Any, self.state))
+        rules = self._by_choice[choice]
+        live = groups
+        many: bool | None = None  # more than one candidate in ``live`` (None: not known)
+        for r in rules:
+            if r.action is not RuleAction.SELECT:
+                continue
+            if many is None:
+                many = self._count_upto(live, 2, view) > 1
+            if not many:
+                break
+            scored: list[tuple[Key, _Group]] = []
+            for g in live:
+                prep, env = self._rule_for(r, g, current)
+                if prep is None or env is None:
+                    continue
+                if prep.keys:
+                    got = self._argmin(g, prep, env, view)
+                    if got is not None:
+                        scored.append(got)
+                else:
+                    g2 = self._narrow(g, self._exists(prep), env, view)
+                    if self._count_upto([g2], 1, view):
+                        scored.append(((), g2))
+            if not scored:
+                continue
+            best = min(k for k, _ in scored)
+            self.firings[r.name] += 1
+            live = [g for k, g in scored if k == best]
+            many = None
+        for r in rules:
+            if r.action is not RuleAction.REJECT:
+                continue
+            many = None
+            kept: list[_Group] = []
+            for g in live:
+                prep, env = self._rule_for(r, g, current)
+                if prep is None or env is None:
+                    kept.append(g)
+                    continue
+                g2 = self._narrow(g, self._not(self._exists(prep)), env, view)
+                if self._count_upto([g2], 1, view):
+                    kept.append(g2)
+            live = kept
+        prefers = [r for r in rules if r.action is RuleAction.PREFER]
+        best_groups = live
+        if prefers and (many if many is not None else self._count_upto(live, 2, view) > 1):
+            for r in prefers:
+                scored = []
+                for g in best_groups:
+                    prep, env = self._rule_for(r, g, current)
+                    pk: tuple[Key, _Group] | None = None
+                    if prep is not None and env is not None:
+                        if prep.keys:
+                            am = self._argmin(g, prep, env, view)
+                            if am is not None:
+                                pk = ((0.0, *am[0]), am[1])
+                        else:
+                            g2 = self._narrow(g, self._exists(prep), env, view)
+                            if self._count_upto([g2], 1, view):
+                                pk = ((0.0,), g2)
+                    scored.append(pk if pk is not None else ((1.0,), g))
+                if any(k[0] == 0.0 for k, _ in scored):
+                    self.firings[r.name] += 1
+                best = min(k for k, _ in scored)
+                best_groups = [g for k, g in scored if k == best]
+        first: tuple[_Group, Env] | None = None
+        for g in best_groups:
+            for cand in self._candidates(g, view):
+                first = (g, cand)
+                break
+            if first is not None:
+                break
+        if first is None:
+            return
+        yield first
+        # Alternatives (a goal loop, a dead end below): every candidate, fully ordered.
+        self._count("alternatives")
+        rest: list[tuple[tuple[Key, ...], int, _Group, Env]] = []
+        for g in live:
+            for cand in self._candidates(g, view):
+                if g.name == first[0].name and cand == first[1]:
+                    continue
+                rest.append((self._prefer_key(prefers, g, cand, current, view), len(rest),
+                             g, cand))
+        rest.sort(key=lambda x: (x[0], x[1]))
+        for _, _, g, cand in rest:
+            yield g, cand
+
+    def _prefer_key(self, prefers: list[Rule], g: _Group, cand: Env, current: GoalAtom | None,
+                    view: View) -> tuple[Key, ...]:
+        one = replace(g, fixed={**g.fixed, **cand}, conds=(), explicit=None)
+        out: list[Key] = []
+        for r in prefers:
+            prep, env = self._rule_for(r, one, current)
+            k: Key = (1.0,)
+            if prep is not None and env is not None:
+                if prep.keys:
+                    got = self._argmin(one, prep, env, view)
+                    if got is not None:
+                        k = (0.0, *got[0])
+                elif self._holds(self._conj((self._exists(prep),)), {**one.fixed, **env},
+                                 view):
+                    k = (0.0,)
+            out.append(k)
+        return tuple(out)
+
+    def _count(self, what: str) -> None:
+        self.counts[what] = self.counts.get(what, 0) + 1
+
+    # ------------------------------------------------------------ rules on a group
+
+    def _rule_for(self, r: Rule, g: _Group, current: GoalAtom | None
+                  ) -> tuple[_Prepared | None, Env | None]:
+        """The rule over ``g``'s variables, and the bindings its ``:goal`` takes from the goal
+        decided for (None, None when the rule does not apply to ``g``)."""
+        key = (r.name, g.op, g.name, g.positive)
+        if key not in self._prepared:
+            self._prepared[key] = self._prepare(r, g)
+        prep = self._prepared[key]
+        if prep is None:
+            return None, None
+        env: Env = {}
+        if r.goal is not None:
+            if current is None or current[0][0] != r.goal.name or current[1] != r.goal.positive:
+                return None, None
+            got = match(r.goal.args, current[0][1:], {})
+            if got is None:
+                return None, None
+            env = got
+        return prep, env
+
+    def _prepare(self, r: Rule, g: _Group) -> _Prepared | None:
+        p = r.candidate
+        if p.name != g.name or (not g.op and p.positive != g.positive):
+            return None
+        if len(p.args) != len(g.vars):
+            return None
+        mapping: dict[str, str] = {}
+        tests: list[ast.Formula] = []
+        for t, canon in zip(p.args, g.vars, strict=True):
+            if not ast.is_var(t):
+                tests.append(ast.Same(canon, t, frozenset({canon})))
+            elif t in mapping:
+                tests.append(ast.Same(mapping[t], canon, frozenset({mapping[t], canon})))
+            else:
+                mapping[t] = canon
+        goal_vars = {t for t in (r.goal.args if r.goal else ()) if ast.is_var(t)}
+        # A :goal variable that is also the candidate's: the goal's value becomes a test.
+        for v in goal_vars & set(mapping):
+            tests.append(ast.Same(mapping[v], v, frozenset({mapping[v], v})))
+        parts: list[ast.Formula] = list(tests)
+        for f in (r.cond, r.test):
+            if f is not None:
+                parts.extend(_conjuncts(_rename(f, mapping)))
+        keys = tuple(_rename(k, mapping) for k in r.keys)
+        fv: set[str] = set()
+        for f in parts:
+            fv |= f.fv
+        for k in keys:
+            fv |= k.fv
+        own = tuple(sorted(fv - set(g.vars) - goal_vars))
+        if r.maximize:
+            keys = tuple(ast.Arith("-", (k,), k.fv) for k in keys)
+        return _Prepared(r, tuple(parts), keys, own)
+
+    def _exists(self, prep: _Prepared) -> ast.Formula:
+        body = self._conj(prep.formula)
+        own = tuple(v for v in prep.own if v in body.fv)
+        if not own:
+            return body if len(prep.formula) != 1 else prep.formula[0]
+        key = (id(prep), -1)
+        got = self._conj_cache.get(key)
+        if got is None:
+            ex = ast.Exists(own, body, body.fv - frozenset(own))
+            got = self._conj_cache[key] = (cast(ast.And, ex), (ex,))
+        return got[0]
+
+    def _narrow(self, g: _Group, f: ast.Formula, env: Env, view: View) -> _Group:
+        if g.explicit is not None:
+            return replace(g, explicit=[c for c in g.explicit
+                                        if self._holds(f, {**env, **c}, view)])
+        # The rule's :goal bindings ride along in ``fixed`` (its variables are its own).
+        # Conjuncts side by side, so that the join picks the best generator among them all.
+        return replace(g, fixed={**g.fixed, **env} if env else g.fixed,
+                       conds=(*g.conds, *_conjuncts(f)))
+
+    def _candidates(self, g: _Group, view: View) -> Iterator[Env]:
+        """Every candidate of ``g`` (its variables bound), each once, in generation order."""
+        if g.explicit is not None:
+            yield from g.explicit
+            return
+        free = [v for v in g.vars if v not in g.fixed]
+        seen: set[tuple[str, ...]] = set()
+        for s in self._solutions(self._conj(g.conds), g.fixed, view, free):
+            k = tuple(s[v] for v in g.vars)
+            if k not in seen:
+                seen.add(k)
+                yield {v: s[v] for v in g.vars}
+
+    def _count_upto(self, groups: list[_Group], limit: int, view: View) -> int:
+        n = 0
+        for g in groups:
+            for _ in self._candidates(g, view):
+                n += 1
+                if n >= limit:
+                    return n
+        return n
+
+    # ------------------------------------------------------------ minimising keys
+
+    def _argmin(self, g: _Group, prep: _Prepared, env: Env, view: View
+                ) -> tuple[Key, _Group] | None:
+        """The best key of ``prep`` over ``g`` and the group narrowed to the candidates that
+        reach it; None when no candidate has a defined key."""
+        f = self._conj((*g.conds, *prep.formula))
+        frontier: list[tuple[Env, ast.And]]
+        if g.explicit is not None:
+            frontier = [({**env, **c}, f) for c in g.explicit]
+        else:
+            frontier = [({**env, **g.fixed}, f)]
+        key: list[float] = []
+        for e_key in prep.keys:
+            best: float | None = None
+            nxt: list[tuple[Env, ast.And]] = []
+            for e, fe in frontier:
+                got = self._min_over(fe, e, e_key, view)
+                if got is None:
+                    continue
+                v, envs = got
+                if best is None or v < best:
+                    best, nxt = v, list(envs)
+                elif v == best:
+                    nxt.extend(envs)
+            if best is None:
+                return None
+            key.append(best)
+            frontier = self._bind_ahead(nxt, prep.keys[len(key):], view)
+        free = list(g.vars)
+        seen: set[tuple[str, ...]] = set()
+        kept: list[Env] = []
+        for e, fe in frontier:
+            for s in self._solutions(fe, e, view, free):
+                k = tuple(s[v] for v in g.vars)
+                if k not in seen:
+                    seen.add(k)
+                    kept.append({v: s[v] for v in g.vars})
+        if not kept:
+            return None
+        return tuple(key), replace(g, explicit=kept)
+
+    def _bind_ahead(self, frontier: list[tuple[Env, ast.And]], later: tuple[ast.Expr, ...],
+                    view: View) -> list[tuple[Env, ast.And]]:
+        """Each frontier binding extended by the variables the later keys do not mention,
+        from the conjuncts free of theirs (the letter of the chosen block), so that probing
+        for the later keys tests facts rather than joining them."""
+        if not later:
+            return frontier
+        out: list[tuple[Env, ast.And]] = []
+        for e, f in frontier:
+            lv = frozenset(v for k in later for v in k.fv if v not in e)
+            core = tuple(c for c in f.args if not (c.fv & lv) and not c.fv <= e.keys())
+            need = sorted(set().union(*(c.fv for c in core)) - e.keys()) if core else []
+            if not need:
+                out.append((e, f))
+                continue
+            seen: set[tuple[str, ...]] = set()
+            for s in self._solutions(self._conj(core), e, view, need):
+                k = tuple(s[v] for v in need)
+                if k not in seen:
+                    seen.add(k)
+                    out.append(({**e, **dict(zip(need, k, strict=True))}, f))
+        return out
+
+    def _min_over(self, f: ast.And, e: Env, expr: ast.Expr, view: View
+                  ) -> tuple[float, list[tuple[Env, ast.And]]] | None:
+        """The least value of ``expr`` over the solutions of ``f`` extending ``e``, and the
+        extensions (by ``expr``'s variables, or by a constraint) reaching it."""
+        unbound = sorted(v for v in expr.fv if v not in e)
+        if not unbound:
+            if not self._holds(f, e, view):
+                return None
+            v = self.ev.value(expr, e, view)
+            return None if v is None else (v, [(e, f)])
+        if (isinstance(expr, ast.IfExpr) and isinstance(expr.then, ast.Number)
+                and isinstance(expr.other, ast.Number)):
+            # (if F a b): the smaller value where some solution satisfies its side of F.
+            sides = [(expr.cond, expr.then.value), (self._not(expr.cond), expr.other.value)]
+            for side, v in sorted(sides, key=lambda sv: sv[1]):
+                f2 = self._conj((*f.args, *_conjuncts(side)))
+                if self._holds(f2, e, view):
+                    return v, [(e, f2)]
+            return None
+        if len(unbound) == 1:  # a variable the state fixes (the arm's cell): try its values
+            few = self._prefix_values(f, e, unbound[0], view)
+            if few is not None:
+                return self._pairs(self._best_of(f, e, expr, unbound[0], few, view), f)
+        form = _nearest_form(expr)
+        if form is not None and self.nearest is not None:
+            fname, a, b, self_value = form
+            ua, ub = a in unbound, b in unbound
+            if ua and ub:
+                origins = self._prefix_values(f, e, a, view)
+                if origins is None and fname in self.symmetric:
+                    origins = self._prefix_values(f, e, b, view)
+                    a, b = b, a
+                if origins is not None:
+                    best: tuple[float, list[Env]] | None = None
+                    for x in origins:
+                        got = self._nearest_min(f, {**e, a: x}, expr, fname, x, b, self_value,
+                                                view)
+                        if got is None:
+                            continue
+                        if best is None or got[0] < best[0]:
+                            best = got
+                        elif got[0] == best[0]:
+                            best[1].extend(got[1])
+                    return self._pairs(best, f)
+            elif ub or fname in self.symmetric:
+                x_term, y = (a, b) if ub else (b, a)
+                x = e.get(x_term, x_term) if ast.is_var(x_term) else x_term
+                return self._pairs(self._nearest_min(f, e, expr, fname, x, y, self_value, view),
+                                   f)
+        return self._pairs(self._scan_min(f, e, expr, unbound, view), f)
+
+    @staticmethod
+    def _pairs(got: tuple[float, list[Env]] | None, f: ast.And
+               ) -> tuple[float, list[tuple[Env, ast.And]]] | None:
+        return None if got is None else (got[0], [(e, f) for e in got[1]])
+
+    def _not(self, f: ast.Formula) -> ast.Formula:
+        """One negation object per formula (compiled forms are cached by identity)."""
+        got = self._neg_cache.get(id(f))
+        if got is None:
+            got = self._neg_cache[id(f)] = (f, _negate(f))
+        return got[1]
+
+    def _prefix_values(self, f: ast.And, e: Env, var: str, view: View) -> list[str] | None:
+        """The few values ``var`` takes under the conjuncts of ``f`` about it alone (the arm's
+        cell); None when there are none such or too many."""
+        bound = set(e)
+        prefix = tuple(c for c in f.args if var in c.fv and c.fv <= bound | {var})
+        if not prefix:
+            return None
+        out: list[str] = []
+        for s in self._solutions(self._conj(prefix), e, view, [var]):
+            if s[var] not in out:
+                out.append(s[var])
+                if len(out) > PROBE:
+                    return None
+        return out
+
+    def _nearest_min(self, f: ast.And, e: Env, expr: ast.Expr, fname: str, x: str, y: str,
+                     self_value: float | None, view: View) -> tuple[float, list[Env]] | None:
+        """The least ``expr`` (``_nearest_form``: f(x, y), or K at y = x) over ``y``: objects
+        are taken outward from ``x`` until one qualifies and the next is farther; when the
+        first ``PROBE`` objects out do not qualify and few objects qualify at all, those are
+        evaluated instead (the far end of a nearly finished board)."""
+        assert self.nearest is not None
+        if not self._holds(f, e, view):  # nothing qualifies: no need to look around
+            return None
+        typed = self._objects(self.var_types.get(y))
+        best: float | None = None
+        ties: list[Env] = []
+        probes = 0
+
+        # Compiled once for the call: each probe is then one test on one reused dictionary.
+        bound = frozenset(v for v in f.fv if v in e or v == y)
+        fn = self._compiled_for(f, bound)[1]
+        is_test = f.fv <= bound
+        probe_env = dict(e)
+
+        def consider(o: str, v: float) -> None:
+            nonlocal best
+            probe_env[y] = o
+            ok = fn(probe_env, view) if is_test else next(iter(fn(probe_env, view)),
+                                                          None) is not None
+            if not ok:
+                return
+            if best is None or v < best:
+                best = v
+                ties.clear()
+                ties.append({**e, y: o})
+            elif v == best:
+                ties.append({**e, y: o})
+
+        own_done = self_value is None or x not in typed
+        budget = PROBE
+        for o, d in self.nearest(fname, x):
+            if not own_done and self_value is not None and self_value <= d:
+                own_done = True
+                consider(x, self_value)
+            if best is not None and d > best:
+                break
+            if o in typed:
+                probes += 1
+                consider(o, d)
+                if best is None and probes >= budget:
+                    few = self._few_values(f, e, y, 4 * budget, view)
+                    if few is not None:
+                        self.counts["nearest-probes"] = self.counts.get(
+                            "nearest-probes", 0) + probes
+                        return self._best_of(f, e, expr, y, few, view, checked=True)
+                    budget *= 4  # many qualify: keep looking outward
+        else:
+            if not own_done and self_value is not None:
+                consider(x, self_value)
+        self.counts["nearest-probes"] = self.counts.get("nearest-probes", 0) + probes
+        return None if best is None else (best, ties)
+
+    def _few_values(self, f: ast.And, e: Env, y: str, limit: int, view: View
+                    ) -> list[str] | None:
+        """The values of ``y`` over the solutions of ``f``; None if more than ``limit``."""
+        # Only the conjuncts about y and its neighbours generate (a block and its letter, not
+        # every pending goal of that letter as well); the rest is checked once per value.
+        near = {y} | {v for c in f.args if y in c.fv for v in c.fv}
+        core = tuple(c for c in f.args if c.fv - e.keys() <= near)
+        seen: dict[str, None] = {}
+        for n, s in enumerate(self._solutions(self._conj(core), e, view, [y])):
+            seen[s[y]] = None
+            if n > limit:  # solutions, not values: the other variables multiply them
+                return None
+        if len(core) == len(f.args):
+            return list(seen)
+        return [o for o in seen if self._holds(f, {**e, y: o}, view)]
+
+    def _best_of(self, f: ast.And, e: Env, expr: ast.Expr, y: str, values: list[str],
+                 view: View, checked: bool = False) -> tuple[float, list[Env]] | None:
+        """The least ``expr`` over ``values`` of ``y`` (``checked``: all satisfy ``f``)."""
+        best: float | None = None
+        ties: list[Env] = []
+        for o in values:
+            e2 = {**e, y: o}
+            if not checked and not self._holds(f, e2, view):
+                continue
+            v = self.ev.value(expr, e2, view)
+            if v is None:
+                continue
+            if best is None or v < best:
+                best, ties = v, [e2]
+            elif v == best:
+                ties.append(e2)
+        return None if best is None else (best, ties)
+
+    def _scan_min(self, f: ast.And, e: Env, expr: ast.Expr, unbound: list[str], view: View
+                  ) -> tuple[float, list[Env]] | None:
+        self._count("scans")
+        best: float | None = None
+        ties: list[Env] = []
+        seen: set[tuple[str, ...]] = set()
+        for s in self._solutions(f, e, view, unbound):
+            k = tuple(s[v] for v in unbound)
+            if k in seen:
+                continue
+            seen.add(k)
+            e2 = {**e, **dict(zip(unbound, k, strict=True))}
+            v = self.ev.value(expr, e2, view)
+            if v is None:
+                continue
+            if best is None or v < best:
+                best, ties = v, [e2]
+            elif v == best:
+                ties.append(e2)
+        return None if best is None else (best, ties)
+
+    # ------------------------------------------------------------ formulas
+
+    def _conj(self, conds: tuple[ast.Formula, ...]) -> ast.And:
+        """One And object per tuple of conjuncts, so compiled forms are found by identity."""
+        key = tuple(id(c) for c in conds)
+        got = self._conj_cache.get(key)
+        if got is None:
+            fv: frozenset[str] = frozenset()
+            for c in conds:
+                fv |= c.fv
+            got = self._conj_cache[key] = (ast.And(conds, fv), conds)
+        return got[0]
+
+    def _compiled_for(self, f: ast.Formula, bound: frozenset[str]) -> tuple[Any, Any]:
+        key = (id(f), bound)
+        got = self._compiled.get(key)
+        if got is None:
+            got = self._compiled[key] = (f, self.ev.test(f, bound) if f.fv <= bound
+                                         else self.ev.gen(f, bound))
+        return got
+
+    def _holds(self, f: ast.Formula, env: Env, view: View) -> bool:
+        bound = frozenset(v for v in f.fv if v in env)
+        fn = self._compiled_for(f, bound)[1]
+        if f.fv <= bound:
+            return bool(fn(env, view))
+        return next(iter(fn(env, view)), None) is not None
+
+    def _solutions(self, f: ast.Formula, env: Env, view: View, need: Iterable[str]
+                   ) -> Iterator[Env]:
+        """Solutions of ``f`` extending ``env``, with ``need`` bound too (over their types'
+        objects where ``f`` does not bind them: correct, slow)."""
+        bound = frozenset(v for v in f.fv if v in env)
+        if f.fv <= bound:
+            sols: Iterable[Env] = (env,) if self._compiled_for(f, bound)[1](env, view) else ()
+        else:
+            sols = self._compiled_for(f, bound)[1](env, view)
+        for s in sols:
+            missing = [v for v in need if v not in s]
+            if not missing:
+                yield s
+            else:
+                self._count("enumerated")
+                yield from self._complete(s, missing)
+
+    def _complete(self, env: Env, missing: list[str]) -> Iterator[Env]:
+        if not missing:
+            yield env
+            return
+        v, rest = missing[0], missing[1:]
+        for o in self.task.objects_of(self.var_types.get(v)):
+            yield from self._complete({**env, v: o}, rest)
+
+    def _objects(self, type_name: str | None) -> frozenset[str]:
+        got = self._typed.get(type_name)
+        if got is None:
+            got = self._typed[type_name] = frozenset(self.task.objects_of(type_name))
+        return got
+
+
+# ---------------------------------------------------------------- replay
+
+
+def replay(task: Task, plan: list[Action]) -> tuple[bool, int | None, str]:
+    """Apply ``plan`` to the task's initial state, checking every precondition (positive,
+    negative, equality), then the goal. (valid, cost, reason if not)."""
+    ops = {op.name: op for op in task.operators}
+    state = set(task.init)
+    cost = 0
+    for n, a in enumerate(plan, start=1):
+        op = ops.get(a.name)
+        if op is None or len(a.args) != len(op.params):
+            return False, None, f"step {n}: unknown action {a}"
+        b = dict(zip(op.variables, a.args, strict=True))
+        for (v, t), x in zip(op.params, a.args, strict=True):
+            if t is not None and not task.is_a(task.objects.get(x), t):
+                return False, None, f"step {n}: {a}: {x} is not a {t} ({v})"
+        if any(b.get(x, x) != b.get(y, y) for x, y in op.eq) or any(
+                b.get(x, x) == b.get(y, y) for x, y in op.neq):
+            return False, None, f"step {n}: {a}: equality precondition fails"
+        for p in op.pre:
+            if substitute(p, b) not in state:
+                return False, None, f"step {n}: {a}: precondition {substitute(p, b)} is false"
+        for p in op.neg:
+            if substitute(p, b) in state:
+                return False, None, f"step {n}: {a}: {substitute(p, b)} must be false"
+        cost += task.action_cost(op, b) if task.has_costs else 1
+        for p in op.delete:
+            state.discard(substitute(p, b))
+        for p in op.add:
+            state.add(substitute(p, b))
+    for g in task.goal:
+        if g not in state:
+            return False, None, f"goal {g} is false at the end"
+    for g in task.goal_neg:
+        if g in state:
+            return False, None, f"goal (not {g}) is true at the end"
+    return True, cost, ""
+
+
+def plan_lifted(task: Task, rules: RuleSet | None, time_limit: float | None = None,
+                commit: bool = False) -> LiftedResult:
+    """Plan ``task`` without grounding (see the module's docstring); the plan is replayed."""
+    with gc_paused():  # many small acyclic objects: the collector's passes would double it
+        return LiftedPlanner(task, rules).solve(time_limit, commit=commit)
+
+
+# ---------------------------------------------------------------- helpers
+
+
+def _op_var(op: str, v: str) -> str:
+    return f"{v}#{op}"
+
+
+def _goal_var(pred: str, i: int) -> str:
+    return f"?{i}#{pred}"
+
+
+def _goal_vars(atom: Atom) -> tuple[str, ...]:
+    return tuple(_goal_var(atom[0], i) for i in range(len(atom) - 1))
+
+
+def _predicate_types(ops: Iterable[Operator]) -> dict[str, tuple[str | None, ...]]:
+    out: dict[str, tuple[str | None, ...]] = {}
+    for op in ops:
+        types = dict(op.params)
+        for p in (*op.pre, *op.neg, *op.add, *op.delete):
+            if p[0] not in out:
+                out[p[0]] = tuple(types.get(t) if is_var(t) else None for t in p[1:])
+    return out
+
+
+def _conjuncts(f: ast.Formula) -> list[ast.Formula]:
+    if isinstance(f, ast.And):
+        return [c for a in f.args for c in _conjuncts(a)]
+    if isinstance(f, ast.Truth) and f.value:
+        return []
+    return [f]
+
+
+def _negate(f: ast.Formula) -> ast.Formula:
+    return f.arg if isinstance(f, ast.Not) else ast.Not(f, f.fv)
+
+
+def _nearest_form(e: ast.Expr) -> tuple[str, str, str, float | None] | None:
+    """``(f ?a ?b)``, or ``(if (= ?a ?b) K (f ?a ?b))``: (f, ?a, ?b, K or None)."""
+    if isinstance(e, ast.Func) and len(e.args) == 2:
+        return e.name, e.args[0], e.args[1], None
+    if (isinstance(e, ast.IfExpr) and isinstance(e.cond, ast.Same)
+            and isinstance(e.then, ast.Number) and isinstance(e.other, ast.Func)
+            and len(e.other.args) == 2
+            and {e.cond.left, e.cond.right} == set(e.other.args)):
+        return e.other.name, e.other.args[0], e.other.args[1], e.then.value
+    return None
+
+
+def _rename(node: Any, mapping: Mapping[str, str]) -> Any:
+    """``node`` (a formula or expression) with variables renamed by ``mapping``."""
+    if isinstance(node, str):
+        return mapping.get(node, node) if node.startswith("?") else node
+    if isinstance(node, tuple):
+        return tuple(_rename(x, mapping) for x in node)
+    if isinstance(node, frozenset):
+        return frozenset(_rename(x, mapping) for x in node)
+    if hasattr(node, "__dataclass_fields__"):
+        changes = {name: _rename(getattr(node, name), mapping)
+                   for name in node.__dataclass_fields__}
+        return replace(node, **changes)
+    return node
