@@ -43,7 +43,7 @@ from vgp.errors import PlanningError  # noqa: E402
 from vgp.gps.engine import plan  # noqa: E402
 from vgp.gps.ground import ground  # noqa: E402
 from vgp.gps.search import Status  # noqa: E402
-from vgp.model.brp import parse_caserta, read_caserta  # noqa: E402
+from vgp.model.brp import min_max_relocations, parse_caserta, read_caserta  # noqa: E402
 from vgp.model.port import PortScenario  # noqa: E402
 from vgp.rules import RulePolicy, load_rules  # noqa: E402
 from vgp.rules.ast import RuleSet  # noqa: E402
@@ -56,7 +56,6 @@ CLASSES = ("3x3", "3x5", "4x4", "4x6", "5x4", "5x6", "5x8", "6x6", "10x10")
 # benchmarks/caserta/README.md) for the classes without optima in optima.tsv.
 ACO = {"5x6": 22.15, "5x8": 27.73, "6x6": 31.05, "10x10": 113.45}
 PLANNERS = ("rules", "anytime", "norules", "fd", "fd-opt", "minmax")
-NEVER = 10**6  # an empty stack's earliest retrieval
 
 
 @dataclass
@@ -117,31 +116,10 @@ def run_gps(sc: PortScenario, problem: Problem, rules: RuleSet | None, time_limi
                first=res.first_cost, nodes=res.nodes)
 
 
-def min_max(stacks: list[list[int]], max_height: int) -> int:
-    """Relocations of min-max (Caserta, Voss & Sniedovich 2011) on the restricted BRP: the
-    topmost blocker goes to the stack whose earliest retrieval is the earliest after its own,
-    else to the one whose earliest retrieval is the latest; ties by height."""
-    piles = [list(s) for s in stacks]
-    moves = 0
-    for k in range(1, sum(len(s) for s in piles) + 1):
-        s = next(i for i, p in enumerate(piles) if k in p)
-        while piles[s][-1] != k:
-            b = piles[s].pop()
-
-            def key(j: int, b: int = b) -> tuple[int, int, int]:
-                e = min(piles[j], default=NEVER)
-                return (0, e, len(piles[j])) if e > b else (1, -e, len(piles[j]))
-
-            room = [j for j in range(len(piles)) if j != s and len(piles[j]) < max_height]
-            piles[min(room, key=key)].append(b)
-            moves += 1
-        piles[s].pop()
-    return moves
-
-
 def run_min_max(sc: PortScenario, path: Path) -> Row:
     start = time.monotonic()
-    moves = min_max(parse_caserta(path.read_text(encoding="utf-8"), path), sc.max_height)
+    stacks = parse_caserta(path.read_text(encoding="utf-8"), path)
+    moves = min_max_relocations(stacks, sc.max_height)
     return Row(sc.name, "", "minmax", "solved", moves, time.monotonic() - start)
 
 

@@ -8,14 +8,13 @@ test_rule_cases.py.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 
 import pytest
 
 from vgp.gps.engine import plan
 from vgp.gps.search import Status
-from vgp.model.brp import brp_scenario, parse_caserta
+from vgp.model.brp import brp_scenario, min_max_relocations, parse_caserta
 from vgp.model.port import PortScenario, load_port
 from vgp.model.yamlio import load_yaml
 from vgp.rules import RulePolicy, load_rules
@@ -25,31 +24,6 @@ ROOT = Path(__file__).resolve().parent.parent.parent
 CASERTA = ROOT / "benchmarks" / "caserta"
 DOMAIN = domain_file("port")
 RULES = load_rules(ROOT / "domains" / "port.rules", DOMAIN)
-NEVER = 10**6  # an empty stack's earliest retrieval
-
-
-def min_max(stacks: Sequence[Sequence[int]], max_height: int) -> int:
-    """Relocations of the restricted BRP by min-max (Caserta, Voss & Sniedovich 2011): the
-    topmost blocker of the next container goes to the stack whose earliest retrieval is the
-    earliest one after its own, else to the stack whose earliest retrieval is the latest;
-    ties by height (the rest, empty stacks, are symmetric)."""
-    piles = [list(s) for s in stacks]
-    moves = 0
-    for k in range(1, sum(len(s) for s in piles) + 1):
-        s = next(i for i, p in enumerate(piles) if k in p)
-        while piles[s][-1] != k:
-            b = piles[s].pop()
-
-            def key(j: int, b: int = b) -> tuple[int, int, int]:
-                e = min(piles[j], default=NEVER)
-                return (0, e, len(piles[j])) if e > b else (1, -e, len(piles[j]))
-
-            to = min((j for j in range(len(piles)) if j != s and len(piles[j]) < max_height),
-                     key=key)
-            piles[to].append(b)
-            moves += 1
-        piles[s].pop()
-    return moves
 
 
 def solve_with_rules(sc: PortScenario) -> tuple[int, int, list[tuple[str, tuple[str, ...]]]]:
@@ -70,22 +44,22 @@ CASES = [("3x3", k) for k in range(1, 41, 3)] + [("4x4", k) for k in (1, 5, 9)] 
 
 
 @pytest.mark.parametrize(("cls", "k"), CASES, ids=[f"{c}-{k}" for c, k in CASES])
-def test_first_plan_is_min_max(cls: str, k: int) -> None:
+def test_first_plan_is_min_max_relocations(cls: str, k: int) -> None:
     stacks = caserta(cls, k)
     sc = brp_scenario(stacks, f"{cls}-{k}")
     first, cost, steps = solve_with_rules(sc)
-    assert first == min_max(stacks, sc.max_height)
+    assert first == min_max_relocations(stacks, sc.max_height)
     states, replayed = sc.replay(steps)
     assert sc.goal_reached(states[-1]) and replayed == cost <= first
 
 
 def test_min_max_reference_on_a_hand_case() -> None:
     # 3 above 1 goes onto 4 (it leaves before 4), not onto 2: then 1, 2, 3, 4 leave in turn
-    assert min_max([[1, 3], [2], [4]], 4) == 1
+    assert min_max_relocations([[1, 3], [2], [4]], 4) == 1
     # the only other stack holds 2: 3 covers it and moves again, to the emptied stack
-    assert min_max([[1, 3], [2]], 3) == 2
+    assert min_max_relocations([[1, 3], [2]], 3) == 2
     # a full stack is no destination: 4 covers 2 and moves again; 6 covers 3: three moves
-    assert min_max([[1, 4], [2], [5, 3, 6]], 3) == 3
+    assert min_max_relocations([[1, 4], [2], [5, 3, 6]], 3) == 3
 
 
 def test_rules_beat_no_rules_on_relocations() -> None:
