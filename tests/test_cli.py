@@ -203,3 +203,17 @@ def test_bad_rule_file_is_one_located_line(
     code, out, err = run(capsys, "solve", DEMO, "--rules", str(rules))
     assert code == 2 and out == "" and err.count("\n") == 1
     assert err.startswith(f"{rules}:2:") and "onn" in err
+
+
+def test_anytime_budget_gives_the_same_plan_twice(capsys: pytest.CaptureFixture[str]) -> None:
+    plans = []
+    for _ in range(2):
+        code, out, _ = run(capsys, "solve", DEMO, "--anytime-budget", "40", "--json")
+        d = json.loads(out)
+        assert code == 0 and d["valid"] and d["cost"] <= d["first_cost"]
+        assert d["decisions"]["anytime-rewrites"] <= 40
+        plans.append(d["plan"])
+    assert plans[0] == plans[1]
+    with pytest.raises(SystemExit) as bad:
+        run(capsys, "solve", DEMO, "--anytime-budget", "0")
+    assert bad.value.code == 2 and "--anytime-budget" in capsys.readouterr().err

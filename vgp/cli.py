@@ -52,8 +52,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
         out = solve_lifted(problem, policy.rules if policy else None, args.time_limit)
     else:
-        out = solve(problem, args.planner, args.time_limit, strategy, anytime=args.anytime,
-                    policy=policy)
+        out = solve(problem, args.planner, args.time_limit, strategy,
+                    anytime=args.anytime or args.anytime_budget is not None, policy=policy,
+                    anytime_budget=args.anytime_budget)
     if out.valid:  # lifted plans say "vgp replay"; the others went through unified-planning
         out.extra.setdefault("validated_by", "unified-planning")
     if policy is not None:
@@ -133,6 +134,16 @@ def cmd_import_brp(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"a whole number >= 1, not {text!r}")
+    return n
+
+
 def build_parser() -> argparse.ArgumentParser:
     from vgp.gps.engine import STRATEGIES
     from vgp.solve import PLANNERS
@@ -169,6 +180,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--anytime", action="store_true",
                    help="gps: keep improving the first plan until the time limit (local "
                    "search on the plan, probes at the rules' 2nd/3rd choices, weighted A*)")
+    s.add_argument("--anytime-budget", type=_positive_int, metavar="N",
+                   help="gps: --anytime that stops after N plan rewrites (no weighted A*), so "
+                   "the plan does not depend on the machine's load when the time limit "
+                   "is not reached first")
     s.add_argument("-o", "--output", metavar="PLAN", help="write the plan to PLAN")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.set_defaults(func=cmd_solve)

@@ -185,10 +185,11 @@ class Outcome:
 
 def _plan_gps(
     problem: Problem, time_limit: float | None, strategy: str, anytime: bool = False,
-    policy: Policy | None = None,
+    policy: Policy | None = None, anytime_budget: int | None = None,
 ) -> Outcome:
     with gc_paused():  # grounding, search and shortcutting allocate much, free little
-        res = plan(problem.task, strategy, time_limit, policy=policy, anytime=anytime)
+        res = plan(problem.task, strategy, time_limit, policy=policy, anytime=anytime,
+                   anytime_budget=anytime_budget)
     extra: dict[str, Any] = {"strategy": strategy, "generated": res.generated,
                              "decisions": res.decisions}
     if res.status is Status.SOLVED:
@@ -249,13 +250,16 @@ PLANNERS: dict[str, Callable[[Problem, float | None, str, bool, Policy | None], 
 def solve(
     problem: Problem, planner: str = "gps", time_limit: float | None = None,
     strategy: str = "gbfs", check: bool = True, anytime: bool = False,
-    policy: Policy | None = None,
+    policy: Policy | None = None, anytime_budget: int | None = None,
 ) -> Outcome:
     """Plan and, when a plan is found, validate it; the reported cost is the validator's.
 
     ``policy`` (e.g. the domain's control rules) steers the gps engine; peers ignore it.
     """
-    out = PLANNERS[planner](problem, time_limit, strategy, anytime, policy)
+    if planner == "gps":
+        out = _plan_gps(problem, time_limit, strategy, anytime, policy, anytime_budget)
+    else:
+        out = PLANNERS[planner](problem, time_limit, strategy, anytime, policy)
     if out.status == "solved" and check:
         verdict = validate(problem.validation_problem(out.plan), out.plan)
         out.verdict = verdict
