@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from vgp.gps import Context, ground
-from vgp.gps.anytime import improve
+from vgp.gps.anytime import descend_probes, improve
 from vgp.gps.engine import plan
 from vgp.gps.ground import GroundTask
 from vgp.gps.improve import (
@@ -23,7 +23,7 @@ from vgp.gps.improve import (
     replays,
     shortcut,
 )
-from vgp.gps.lds import alternatives, probes, ranked_goals
+from vgp.gps.lds import Cache, alternatives, choice_alternatives, complete, probes, ranked_goals
 from vgp.gps.search import Status, applicable, dfs
 from vgp.model.mixed_pieces import generate
 from vgp.model.plan import Action
@@ -246,3 +246,66 @@ def test_hashed_shortcut_finds_what_a_full_scan_finds(rules: RuleSet, seed: int)
     got = shortcut(gt, detoured)
     assert got == scan_shortcut(gt, detoured)
     assert replays(gt, got) and plan_cost(gt, got) <= plan_cost(gt, steps)
+
+
+def caserta_task(name: str) -> tuple[Problem, GroundTask, RulePolicy]:
+    """A Caserta block relocation instance with the port rules."""
+    from vgp.model.brp import brp_scenario, parse_caserta
+
+    cls, k = name.split("-")
+    path = ROOT / "benchmarks/caserta" / cls / f"data{cls.replace('x', '-')}-{k}.dat"
+    domain = ROOT / "domains/port.pddl"
+    sc = brp_scenario(parse_caserta(path.read_text(encoding="utf-8"), path), name)
+    data = sc.problem()
+    p = Problem(domain, task_from_data(domain, data), data, sc)
+    return p, ground(p.task), RulePolicy(load_rules(ROOT / "domains/port.rules", domain))
+
+
+def test_bindings_departures_where_no_goal_alternative_exists() -> None:
+    # In block relocation only the next retrieval is a valid goal: no goal departure; the
+    # alternatives are the relocations of the same container to other destinations.
+    _, gt, policy = caserta_task("3x3-9")
+    first = dfs(gt, policy).steps
+    states = [gt.init]
+    for i in first:
+        states.append(gt.apply(states[-1], i))
+    k = next(k for k, i in enumerate(first) if gt.actions[i].name.startswith("relocate"))
+    assert alternatives(gt, states[k], policy) == []
+    alts = choice_alternatives(gt, states[k], policy)
+    moved = gt.actions[first[k]].args[0]
+    assert alts and first[k] not in alts
+    for a in alts:
+        assert a in set(applicable(gt, states[k]))
+        assert gt.actions[a].name.startswith("relocate") and gt.actions[a].args[0] == moved
+    assert len({gt.actions[a].args for a in alts}) == len(alts)
+    # depth 2 keeps only each decision's 2nd candidate: a subset of depth 3's
+    assert set(choice_alternatives(gt, states[k], policy, depth=2)) <= set(alts)
+
+
+def test_complete_follows_the_policy_and_respects_the_bound() -> None:
+    _, gt, policy = caserta_task("3x3-9")
+    first = dfs(gt, policy).steps
+    cache = Cache()
+    assert complete(gt, gt.init, policy, float("inf"), cache=cache) == first
+    assert gt.init in cache.completions
+    cost = plan_cost(gt, first)
+    assert complete(gt, gt.init, policy, float("inf"), bound=cost, cache=Cache()) is None
+    assert complete(gt, gt.init, policy, float("inf"), bound=cost, cache=cache) is None
+
+
+@pytest.mark.parametrize(("name", "optimum"), [("3x3-9", 7), ("3x3-24", 6), ("3x5-5", 9)])
+def test_bindings_probes_reach_the_optimum_where_min_max_misses_it(name: str, optimum: int
+                                                                     ) -> None:
+    p, gt, policy = caserta_task(name)
+    first = dfs(gt, policy).steps
+    assert plan_cost(gt, first) > optimum  # the rules' first plan is min-max's
+    runs = [descend_probes(gt, first, policy, float("inf")) for _ in range(2)]
+    assert runs[0] == runs[1]  # deterministic without a deadline
+    got, tried, kept = runs[0]
+    assert kept >= 1 and tried >= kept
+    assert plan_cost(gt, got) == optimum
+    assert replays(gt, got) and up_cost(p, gt, got) == optimum
+    # the goal departures alone do not get there
+    plain = next(probes(gt, first, policy, float("inf"), choices=False,
+                        bound=plan_cost(gt, first)), None)
+    assert plain is None

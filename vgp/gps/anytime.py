@@ -1,7 +1,14 @@
 """Anytime improvement after the first plan, within the time limit.
 
-Three phases, all domain-independent, all bounded by the incumbent:
+Four phases, all domain-independent, all bounded by the incumbent:
 
+0. Descent over one-choice departures (:mod:`vgp.gps.lds`, within ``descent_share`` of the
+   time, or under a ``budget`` until it ends): plans that take the policy's 2nd or 3rd goal,
+   operator or bindings at one state of the incumbent and its first choices after it, cut
+   as soon as they cost as much as the incumbent; the first cheaper one becomes the
+   incumbent and the probes start again from it, until none is cheaper. Cheap where the
+   rules finish plans fast; it is what improves block relocation, whose only alternatives
+   are the relocations' destinations.
 1. Iterated local search over the plan (:mod:`vgp.gps.improve`): units of the plan are
    deleted, moved, and have objects swapped or renamed, each rewrite repaired and replayed
    on the engine's own states; local optima are left by seeded random rewrites. It stops
@@ -17,11 +24,11 @@ Three phases, all domain-independent, all bounded by the incumbent:
    or proves there is none under that bound; the w = 1 round proves the incumbent optimal when
    the estimate is admissible.
 
-Deterministic: phases 1 and 2 depend only on the plan, the policy, ``seed`` and ``budget``
+Deterministic: phases 0-2 depend only on the plan, the policy, ``seed`` and ``budget``
 (rewrite evaluations); the clock only decides where they are cut, so under a tight time
 limit the plan can depend on the load. Stable results: give a ``budget`` the time limit
 does not reach — the run then ends at the budget, the same plan whatever the load, and the
-clock-bounded phase 3 is skipped (on small tasks phases 1-2 may end first; a phase-3 round
+clock-bounded phase 3 is skipped (on small tasks phases 0-2 may end first; a phase-3 round
 then either finishes, with the same result under any load, or is cut and changes nothing).
 """
 
@@ -41,7 +48,7 @@ from vgp.gps.improve import (
     plan_cost,
     shortcut,
 )
-from vgp.gps.lds import probes
+from vgp.gps.lds import Cache, probes
 from vgp.gps.policy import Policy
 from vgp.gps.search import applicable
 
@@ -112,15 +119,47 @@ def weighted_astar(
     return None, nodes, True
 
 
+def descend_probes(
+    gt: GroundTask, steps: list[int], policy: Policy | None, deadline: float,
+    cache: Cache | None = None,
+) -> tuple[list[int], int, int]:
+    """Iterated probes without polishing: the first cheaper probe (shortcut) becomes the
+    incumbent and the probes start again from it, until none is cheaper. Returns the plan,
+    the probes tried and those kept. Cheap where the rules finish plans fast, and it leaves
+    the local search a better start (a local optimum of one-choice departures)."""
+    cache = cache or Cache()
+    best, cost = steps, plan_cost(gt, steps)
+    tried = kept = 0
+    improved = True
+    while improved and time.monotonic() < deadline:
+        improved = False
+        for probe in probes(gt, best, policy, deadline, cache=cache, bound=cost):
+            tried += 1
+            probe = shortcut(gt, probe, deadline)
+            c = plan_cost(gt, probe)
+            if c < cost:
+                best, cost = probe, c
+                kept += 1
+                improved = True
+                break
+    return best, tried, kept
+
+
 def improve(
     gt: GroundTask, steps: list[int], deadline: float, weights: tuple[float, ...] = WEIGHTS,
     budget: int | None = None, seed: int = 0, patience: int = 300,
-    policy: Policy | None = None, probe_patience: int = 30,
+    policy: Policy | None = None, probe_patience: int = 30, descent_share: float = 0.8,
 ) -> Improvement:
     """A plan no costlier than ``steps``, found by the deadline (see the module docstring)."""
     stats = SearchStats()
     rp = Repairer(gt)
-    found = iterated_local_search(gt, steps, deadline, budget, seed=seed, patience=patience,
+    # Phase 0: unpolished probes, within ``descent_share`` of the time left; under a budget
+    # until they find nothing cheaper (the clock must not decide where a budgeted run stops).
+    cache = Cache()
+    share = deadline if budget is not None else (
+        time.monotonic() + descent_share * max(0.0, deadline - time.monotonic()))
+    found, n_probes, n_kept = descend_probes(gt, steps, policy, share, cache)
+    found = iterated_local_search(gt, found, deadline, budget, seed=seed, patience=patience,
                                   repairer=rp, stats=stats)
     # Once the plain rewrites are exhausted, stopovers too (a costlier neighbourhood: every
     # object of a type is a candidate stopover, so it waits until the cheap moves stall).
@@ -128,18 +167,27 @@ def improve(
     if not (budget is not None and stats.evaluations >= budget) and time.monotonic() < deadline:
         found = iterated_local_search(gt, found, deadline, budget, seed=seed, patience=patience,
                                       nb=wide, repairer=rp, stats=stats)
-    best = Improvement(found, plan_cost(gt, found), 0, 0, local=stats)
+    best = Improvement(found, plan_cost(gt, found), 0, 0, local=stats, probes=n_probes,
+                       probes_kept=n_kept)
 
     def spent() -> bool:
         return (budget is not None and stats.evaluations >= budget) or (
             time.monotonic() > deadline)
 
-    # Phase 2: probes departing from the incumbent at the policy's 2nd/3rd goal choices,
+    # Phase 2: probes departing from the incumbent at the policy's 2nd/3rd goal choices
+    # (polishing is dear: the few goal departures only, phase 0 tried the others unpolished),
     # each polished by a short local search; a cheaper one becomes the incumbent.
+    # Completions and probe plans already seen: after an improvement the probes start again
+    # from the new incumbent, whose prefix before the change yields the same probes again.
+    tried: set[tuple[int, ...]] = set()
     improved = True
     while improved and not spent():
         improved = False
-        for probe in probes(gt, best.steps, policy, deadline):
+        for probe in probes(gt, best.steps, policy, deadline, choices=False, cache=cache):
+            key = tuple(probe)
+            if key in tried:
+                continue
+            tried.add(key)
             best.probes += 1
             polished = iterated_local_search(
                 gt, shortcut(gt, probe, deadline), deadline, budget, seed=seed + best.probes,

@@ -23,9 +23,10 @@ def plan(
     """Plan for ``task``; ``time_s`` of the result covers grounding, search and improvement.
 
     ``anytime`` keeps improving the first plan until ``time_limit`` (:mod:`vgp.gps.anytime`:
-    iterated local search on the plan, probes at the policy's 2nd/3rd goal choices, then
-    restarting weighted A*); ``anytime_budget`` caps its rewrite evaluations so that the plan
-    does not depend on the load, ``seed`` seeds its perturbations.
+    descents departing from the policy's 2nd/3rd goal, operator or bindings choice, iterated
+    local search on the plan, goal probes, then restarting weighted A*); ``anytime_budget``
+    caps its rewrite evaluations so that the plan does not depend on the load, ``seed``
+    seeds its perturbations.
     ``grounded``: ``task`` already grounded (a replanner's cached grounding), not grounded again.
     """
     start = time.monotonic()
