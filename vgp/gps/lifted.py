@@ -778,41 +778,23 @@ class LiftedPlanner:
     def _best_of(self, f: ast.And, e: Env, expr: ast.Expr, y: str, values: list[str],
                  view: View, checked: bool = False) -> tuple[float, list[Env]] | None:
         """The least ``expr`` over ``values`` of ``y`` (``checked``: all satisfy ``f``)."""
-        best: float | None = None
-        ties: list[Env] = []
-        for o in values:
-            e2 = {**e, y: o}
-            if not checked and not self._holds(f, e2, view):
-                continue
-            v = self.ev.value(expr, e2, view)
-            if v is None:
-                continue
-            if best is None or v < best:
-                best, ties = v, [e2]
-            elif v == best:
-                ties.append(e2)
-        return None if best is None else (best, ties)
+        envs = ({**e, y: o} for o in values)
+        return _least((self.ev.value(expr, e2, view), e2) for e2 in envs
+                      if checked or self._holds(f, e2, view))
 
     def _scan_min(self, f: ast.And, e: Env, expr: ast.Expr, unbound: list[str], view: View
                   ) -> tuple[float, list[Env]] | None:
         self._count("scans")
-        best: float | None = None
-        ties: list[Env] = []
         seen: set[tuple[str, ...]] = set()
-        for s in self._solutions(f, e, view, unbound):
-            k = tuple(s[v] for v in unbound)
-            if k in seen:
-                continue
-            seen.add(k)
-            e2 = {**e, **dict(zip(unbound, k, strict=True))}
-            v = self.ev.value(expr, e2, view)
-            if v is None:
-                continue
-            if best is None or v < best:
-                best, ties = v, [e2]
-            elif v == best:
-                ties.append(e2)
-        return None if best is None else (best, ties)
+
+        def envs() -> Iterator[Env]:
+            for s in self._solutions(f, e, view, unbound):
+                k = tuple(s[v] for v in unbound)
+                if k not in seen:
+                    seen.add(k)
+                    yield {**e, **dict(zip(unbound, k, strict=True))}
+
+        return _least((self.ev.value(expr, e2, view), e2) for e2 in envs())
 
     # ------------------------------------------------------------ formulas
 
@@ -983,3 +965,17 @@ def _rename(node: Any, mapping: Mapping[str, str]) -> Any:
                    for name in node.__dataclass_fields__}
         return replace(node, **changes)
     return node
+
+
+def _least(scored: Iterable[tuple[float | None, Env]]) -> tuple[float, list[Env]] | None:
+    """The least defined value and every binding that reaches it; None if none is defined."""
+    best: float | None = None
+    ties: list[Env] = []
+    for v, e2 in scored:
+        if v is None:
+            continue
+        if best is None or v < best:
+            best, ties = v, [e2]
+        elif v == best:
+            ties.append(e2)
+    return None if best is None else (best, ties)
