@@ -106,19 +106,33 @@ class CellDistances(Mapping[FunctionKey, float]):
     def __init__(self, sc: MixedPiecesScenario) -> None:
         self._sc = sc
         self._offset_list: list[tuple[int, int, float]] | None = None
+        # Grounding asks for every cell pair: names parsed once, distances once per offset.
+        self._cells: dict[str, Cell | None] = {}
+        self._by_offset: dict[tuple[int, int], float] = {}
+
+    def _cell(self, name: str) -> Cell | None:
+        if name in self._cells:
+            return self._cells[name]
+        try:
+            r, c = parse_cell_name(name)
+            cell = (r, c) if 0 <= r < self._sc.rows and 0 <= c < self._sc.cols else None
+        except ValueError:
+            cell = None
+        self._cells[name] = cell
+        return cell
 
     def __getitem__(self, key: FunctionKey) -> float:
         fname, args = key
         if fname != "dist" or len(args) != 2:
             raise KeyError(key)
-        try:
-            a, b = parse_cell_name(args[0]), parse_cell_name(args[1])
-        except ValueError:
-            raise KeyError(key) from None
-        rows, cols = self._sc.rows, self._sc.cols
-        if a == b or not all(0 <= x[0] < rows and 0 <= x[1] < cols for x in (a, b)):
+        a, b = self._cell(args[0]), self._cell(args[1])
+        if a is None or b is None or a == b:
             raise KeyError(key)
-        return float(self._sc.move_cost(a, b))
+        off = (abs(a[0] - b[0]), abs(a[1] - b[1]))
+        d = self._by_offset.get(off)
+        if d is None:
+            d = self._by_offset[off] = float(self._sc.move_cost((0, 0), off))
+        return d
 
     def __iter__(self) -> Iterator[FunctionKey]:
         cells = [cell_name(c) for c in self._sc.cells()]
