@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import random
 import statistics
 import time
 from collections.abc import Callable
@@ -29,7 +28,8 @@ from typing import Any
 from vgp.gps import ground
 from vgp.gps.engine import plan
 from vgp.gps.search import Status
-from vgp.model.mixed_pieces import Grid, generate, grid_cells
+from vgp.model.mixed_pieces import generate
+from vgp.replan.disturb import mixed_grid
 from vgp.rules import RulePolicy, RuleSet, load_rules, rules_for_domain
 from vgp.solve import Planner, Problem, domain_file, solve, task_from_data
 
@@ -45,17 +45,6 @@ def timed(fn: Callable[[], Any]) -> tuple[Any, float, float]:
     w, c = time.monotonic(), time.process_time()
     out = fn()
     return out, time.monotonic() - w, time.process_time() - c
-
-
-def mix(grid: Grid, rows: int, cols: int, n: int, seed: int) -> Grid:
-    rng = random.Random(seed)
-    g = [list(r) for r in grid]
-    for _ in range(n):
-        full = [c for c, _ in grid_cells(tuple(tuple(r) for r in g))]
-        empty = [(r, c) for r in range(rows) for c in range(cols) if g[r][c] is None]
-        a, b = rng.choice(full), rng.choice(empty)
-        g[b[0]][b[1]], g[a[0]][a[1]] = g[a[0]][a[1]], None
-    return tuple(tuple(r) for r in g)
 
 
 def stats(xs: list[float]) -> str:
@@ -104,7 +93,7 @@ def main() -> None:
             planner = Planner(domain)
             planner.plan(data)
             for k in range(3):
-                state = mix(sc.goal, n, n, 3, seed * 10 + k)
+                state = mixed_grid(sc, sc.goal, 3, seed * 10 + k)
                 replan = sc.problem(state, arm=(k, n - 1 - k))
                 _, _, c = timed(partial(planner.plan, replan))
                 replan_cpu.append(c)

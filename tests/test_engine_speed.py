@@ -17,9 +17,10 @@ from vgp.gps import search as search_mod
 from vgp.gps.from_up import task_from_up
 from vgp.gps.ground import rebase
 from vgp.gps.task import Task, is_var, substitute
-from vgp.model.mixed_pieces import Grid, MixedPiecesScenario, generate, grid_cells
+from vgp.model.mixed_pieces import MixedPiecesScenario, generate
 from vgp.model.problem import ProblemData
 from vgp.pddl import parse_problem
+from vgp.replan.disturb import mixed_grid
 from vgp.rules import RulePolicy, load_rules, rules_for_domain
 from vgp.solve import Planner, Problem, domain_file, task_from_data
 from vgp.validate import validate
@@ -98,18 +99,6 @@ def test_grounding_equals_brute_force_reachability(tmp_path: Path) -> None:
             f for x in gt.actions for f in x.add}
 
 
-def _mix(grid: Grid, rows: int, cols: int, n: int, seed: int) -> Grid:
-    """``grid`` with ``n`` blocks moved to random empty cells."""
-    rng = random.Random(seed)
-    g = [list(r) for r in grid]
-    for _ in range(n):
-        full = [c for c, _ in grid_cells(tuple(tuple(r) for r in g))]
-        empty = [(r, c) for r in range(rows) for c in range(cols) if g[r][c] is None]
-        a, b = rng.choice(full), rng.choice(empty)
-        g[b[0]][b[1]], g[a[0]][a[1]] = g[a[0]][a[1]], None
-    return tuple(tuple(r) for r in g)
-
-
 def _valid(data: ProblemData, plan_out: object) -> bool:
     from vgp.solve import Outcome
 
@@ -124,7 +113,7 @@ def test_planner_reuses_its_grounding_for_a_replan() -> None:
     first = planner.plan(sc.problem())
     assert first.status == "solved" and _valid(sc.problem(), first)
     assert (planner.grounded, planner.reused) == (1, 0)
-    mixed = sc.problem(_mix(sc.goal, 5, 5, 3, seed=1), arm=(4, 4))
+    mixed = sc.problem(mixed_grid(sc, sc.goal, 3, seed=1), arm=(4, 4))
     again = planner.plan(mixed)
     assert again.status == "solved" and _valid(mixed, again)
     assert (planner.grounded, planner.reused) == (1, 1)
@@ -201,7 +190,7 @@ def test_replan_near_the_goal_is_fast_on_8x8() -> None:
     assert planner.plan(sc.problem()).status == "solved"
     cpu = []
     for seed in range(3):
-        data = sc.problem(_mix(sc.goal, 8, 8, 3, seed), arm=(seed, 7 - seed))
+        data = sc.problem(mixed_grid(sc, sc.goal, 3, seed), arm=(seed, 7 - seed))
         start = time.process_time()
         out = planner.plan(data)
         cpu.append(time.process_time() - start)

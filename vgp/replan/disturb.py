@@ -40,7 +40,7 @@ from typing import Any
 import yaml
 
 from vgp.errors import InputError, PlanningError
-from vgp.model.mixed_pieces import MixedPiecesScenario, cell_name, grid_cells
+from vgp.model.mixed_pieces import Grid, MixedPiecesScenario, cell_name, grid_cells
 from vgp.model.port import Cell as PortCell
 from vgp.model.port import PortScenario, PortState
 from vgp.model.yamlio import load_yaml
@@ -149,6 +149,17 @@ def resolve(d: Disturbance, scenario: Any, state: State, rng: random.Random) -> 
     else:
         raise PlanningError(f"a {d.kind} disturbance does not apply to this domain")
     return Resolved(d, tuple(moves), note)
+
+
+def mixed_grid(scenario: MixedPiecesScenario, grid: Grid, count: int, seed: int) -> Grid:
+    """``grid`` after a ``mix: count`` disturbance drawn with ``seed`` (benchmarks and tests
+    start replans from such boards)."""
+    state = MixedState(grid, scenario.arm)
+    done = resolve(Disturbance(0, "mix", count=count), scenario, state,
+                   random.Random(seed))
+    out = apply_moves(state, done.moves)
+    assert isinstance(out, MixedState)
+    return out.grid
 
 
 def _resolve_mixed(d: Disturbance, sc: MixedPiecesScenario, s: MixedState, rng: random.Random
