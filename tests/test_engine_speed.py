@@ -210,7 +210,7 @@ def test_set_at_a_time_selects_keep_the_rules_plan(
     fast = dfs(gt, policy)
     fast_selects = sum(1 for p in policy._programs(gt).values() if p.fast is not None)
     assert fast_selects >= 3  # move-from-arm, pick-the-occupant, pick-misplaced, ...
-    monkeypatch.setattr(Program, "select_many", lambda self, env0, live, view: None)
+    monkeypatch.setattr(Program, "select_many", lambda self, env0, live, view, index=None: None)
     slow = dfs(gt, _rules_policy(True))
     assert fast.steps == slow.steps and fast.decisions == slow.decisions
 
@@ -273,3 +273,55 @@ def test_lazy_estimate_still_leaves_dead_ends(tmp_path: Path) -> None:
     assert "prep-good" in [a.name for a in res.plan]
     # Without the check the dead region (2^7 light settings without the key) is searched.
     assert res.nodes < 20, res.nodes
+
+
+def _traced_plan(domain: Path, data: ProblemData) -> tuple[list[int], list[Any]]:
+    path = rules_for_domain(domain)
+    assert path is not None
+    policy = RulePolicy(load_rules(path, domain), trace=True)
+    res = dfs(ground(task_from_data(domain, data)), policy)
+    assert res.status is search_mod.Status.SOLVED
+    return res.steps, policy.trace or []
+
+
+def _cases() -> list[tuple[Path, ProblemData]]:
+    from vgp.model.port import generate_port
+
+    return ([(MIXED, generate(6, 6, 16, 5, seed).problem()) for seed in (7, 8)]
+            + [(domain_file("port"), generate_port(seed, large=2).problem()) for seed in (3, 4)])
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_generated_joins_decide_as_the_closures_do(
+    case: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Conjunctions compiled to source (vgp.rules.joins) against the closure form: the same
+    plan, and at every decision the same candidates kept and rules fired."""
+    from vgp.rules import evaluate
+
+    domain, data = _cases()[case]
+    fast = _traced_plan(domain, data)
+    monkeypatch.setattr(evaluate, "SOURCE_JOINS", False)
+    slow = _traced_plan(domain, data)
+    assert fast == slow and len(fast[1]) > 20
+
+
+@pytest.mark.parametrize("case", range(4))
+def test_shared_keys_decide_as_per_candidate_keys(
+    case: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Leading keys evaluated once per candidate group give every decision the per-candidate
+    evaluation's outcome."""
+    from vgp.rules.policy import Program
+
+    domain, data = _cases()[case]
+    fast = _traced_plan(domain, data)
+    init = Program.__init__
+
+    def no_sharing(self: Program, *args: Any) -> None:
+        init(self, *args)
+        self.shared = 0
+
+    monkeypatch.setattr(Program, "__init__", no_sharing)
+    slow = _traced_plan(domain, data)
+    assert fast == slow

@@ -7,6 +7,7 @@ the engine (:mod:`vgp.gps`) knows only tasks.
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import re
 import tempfile
@@ -331,6 +332,10 @@ class Planner:
         gt = ground(task, deadline=deadline)
         self.grounded += 1
         entries.append((gt, reachable_facts(gt)))
+        # A grounding lives for many plans: out of the cyclic collector's sight, a full
+        # collection in the middle of a replan scans what is new, not every ground action
+        # (8x8 boards: 150-220 ms pauses otherwise). Reference counting still frees it.
+        gc.freeze()
         del entries[:-self.cache_size]
         self._cache[key] = entries
         if len(self._cache) > self.cache_size:

@@ -16,7 +16,7 @@ from vgp.gps.policy import Context
 from vgp.gps.search import Status
 from vgp.gps.task import Task
 from vgp.pddl import parse_problem
-from vgp.rules import Choice, RulePolicy, format_trace, load_rules
+from vgp.rules import Choice, RulePolicy, evaluate, format_trace, load_rules
 from vgp.rules.testing import check_rule, check_rules
 
 HERE = Path(__file__).resolve().parent
@@ -165,6 +165,17 @@ FORMULAS = [
     ("(current-goal (lit ?r))", False),
     ("(on-stack (lit hall))", True),
     ("(on-stack (lit ?r))", False),
+    # joins: constants, repeated variables, statics, goal references as generators
+    ("(exists (?x - room) (door ?x ?x))", False),
+    ("(exists (?x - room) (and (door hall ?x) (lit ?x)))", False),
+    ("(exists (?x - room) (and (door ?x hall) (lit ?x)))", True),
+    ("(exists (?i - item ?x - room) (and (door ?r ?x) (at ?i ?x)))", True),
+    ("(exists (?i - item) (and (at ?i ?r) (not (heavy ?i))))", False),
+    ("(exists (?x - room) (on-stack (lit ?x)))", True),
+    ("(exists (?x - room) (current-goal (clean ?x)))", True),
+    ("(exists (?x - room) (and (pending (clean ?x)) (door ?x yard)))", True),
+    ("(exists (?i - item) (and (pending (at ?i yard)) (heavy ?i)))", True),
+    ("(exists (?x - room) (and (lit ?x) (exists (?y - room) (door ?x ?y)) (= ?x ?r)))", True),
     ("(!= ?r hall)", True),
     ("(= hall hall)", True),
     ("true", True),
@@ -172,8 +183,12 @@ FORMULAS = [
 ]
 
 
+@pytest.mark.parametrize("joins", ["source", "closures"])
 @pytest.mark.parametrize(("formula", "expected"), FORMULAS, ids=[f for f, _ in FORMULAS])
-def test_formula(tmp_path: Path, formula: str, expected: bool) -> None:
+def test_formula(tmp_path: Path, formula: str, expected: bool, joins: str,
+                 monkeypatch: pytest.MonkeyPatch) -> None:
+    """Each formula, with conjunctions as generated source and as closures alone."""
+    monkeypatch.setattr(evaluate, "SOURCE_JOINS", joins == "source")
     f = goal_rules(tmp_path, f"(clean ?r) :select {formula}")
     out = check_rules(f, TOY, "goal", state=STATE, goals=GOALS, functions=SIZES,
                       goal="(clean kitchen)", stack="(lit hall)",

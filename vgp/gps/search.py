@@ -112,7 +112,7 @@ def means_ends(ctx: Context, policy: Policy) -> list[int]:
                 if sub in visited:  # already expanded in this descent
                     continue
                 visited.add(sub)
-                achieve(sub, (*stack, goal))
+                achieve(sub, (*stack, goal))  # noqa: F821 - emptied only after the descent
             ctx.stack = stack
             return
 
@@ -124,6 +124,9 @@ def means_ends(ctx: Context, policy: Policy) -> list[int]:
         if g not in visited:
             visited.add(g)
             achieve(g, ())
+    # ``achieve`` refers to itself through its closure: a reference cycle that would keep
+    # this descent's lists for the cyclic collector. Emptying the cell frees them now.
+    del achieve
     return leaves + deferred
 
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from vgp.gps.ground import GroundTask, same_mapping
 from vgp.rules import ast
 from vgp.rules.ast import GoalKind
+from vgp.rules.joins import compile_join
 
 Env = dict[str, str]
 Args = tuple[str, ...]
@@ -30,6 +31,8 @@ Test = Callable[[Env, "View"], bool]
 Gen = Callable[[Env, "View"], Iterable[Env]]
 Val = Callable[[Env, "View"], "float | None"]
 Bound = frozenset[str]
+
+SOURCE_JOINS = True  # conjunctions as generated source (off: closures only; tests compare)
 
 
 class _Facts:
@@ -118,6 +121,7 @@ class Evaluator:
     # Static function values looked up so far: a computed table (a board's distances) can
     # cost microseconds per lookup, and rules ask the same few again and again.
     _values: dict[tuple[str, tuple[str, ...]], float | None] = field(default_factory=dict)
+    _split: list[tuple[str, Args]] | None = None  # each fact as (predicate, arguments)
 
     def __post_init__(self) -> None:
         task = self.gt.task
@@ -149,6 +153,12 @@ class Evaluator:
         self.gt = gt
         return True
 
+    def close(self) -> None:
+        """Drop what is compiled: its closures refer back to this evaluator, a cycle that
+        would otherwise wait for the cyclic collector."""
+        self._compiled.clear()
+        self._states.clear()
+
     # ------------------------------------------------------------ facts
 
     def state_facts(self, view: View) -> _Facts:
@@ -159,9 +169,17 @@ class Evaluator:
                 if len(self._states) >= self.max_states:
                     self._states.pop(next(iter(self._states)))
                 facts = self._states[view.state] = _Facts()
-                atoms = self.gt.facts
+                split = self._split
+                if split is None:  # the facts stay while this evaluator serves them
+                    split = self._split = [(a[0], a[1:]) for a in self.gt.facts]
+                by_pred = facts.by_pred
                 for f in view.state:
-                    facts.add(atoms[f])
+                    pred, args = split[f]
+                    got = by_pred.get(pred)
+                    if got is None:
+                        by_pred[pred] = [args]
+                    else:
+                        got.append(args)
             view.facts = facts
         return facts
 
@@ -306,7 +324,8 @@ class Evaluator:
             t = self.test(f, bound)
             return lambda env, view: (env,) if t(env, view) else ()
         if isinstance(f, ast.Atom | ast.GoalRef):
-            return self._atom_gen(f, bound)
+            return self._join(ast.And((f,), f.fv), bound) if SOURCE_JOINS \
+                else self._atom_gen(f, bound)
         if isinstance(f, ast.And):
             return self._join(f, bound)
         if isinstance(f, ast.Or):
@@ -402,7 +421,17 @@ class Evaluator:
         return lambda a, view: true_in((pred, *a), view) != positive
 
     def _join(self, f: ast.And, bound: Bound) -> Gen:
-        """A conjunction in a fixed join order: ready tests first, then the best generator."""
+        """A conjunction in a fixed join order: ready tests first, then the best generator;
+        as generated source when its conjuncts allow (:mod:`vgp.rules.joins`)."""
+        namespace = {
+            "statics": self._static_set, "statics_facts": self._statics,
+            "fid": self.gt.fact_id, "goals": self._goal_set, "goal_facts": self._goal_facts,
+            "true_in": self.true_in, "state_facts": self.state_facts,
+        }
+        fast = compile_join(self, f, bound, namespace, _test_rank, _gen_rank) \
+            if SOURCE_JOINS else None
+        if fast is not None:
+            return fast
         remaining = list(f.args)
         b = set(bound)
         steps: list[Gen] = []

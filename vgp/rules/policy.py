@@ -39,6 +39,9 @@ from vgp.rules.ast import Action, Choice, Rule, RuleSet
 from vgp.rules.evaluate import Env, Evaluator, Gen, GoalAtom, Test, Val, View, match
 
 Key = tuple[float, ...]
+CandidateIndex = dict[object, list[tuple[int, "Candidate"]]]
+Kinds = tuple[list[tuple[Rule, "Program"]], ...]  # a choice's select, reject, prefer rules
+COMPILED_KEPT = 4  # rule sets kept compiled, for as many ground tasks (goals)
 
 
 @dataclass(frozen=True)
@@ -114,10 +117,36 @@ class Program:
             self.proj = tuple(v for v in args if v in rule.test.fv and v not in goal_vars)
             self.proj_pos = tuple(args.index(v) for v in self.proj)
             self.goal_pos = tuple((args.index(v), v) for v in args if v in goal_vars)
+        # Leading keys that read only the :if's variables and the goal's are the same for
+        # every candidate of a group sharing the :if's solutions (nearest-block-first's
+        # distance from the arm to the block, for every goal cell of the block's letter):
+        # they are evaluated once per group, and a candidate takes only its group's best.
+        self.shared = 0
+        if rule.cond is not None:
+            for e in rule.keys:
+                if not e.fv <= cfv | goal_vars:
+                    break
+                self.shared += 1
+        self._groups: dict[tuple[str, ...], tuple[Key | None, list[tuple[str, ...]]]] = {}
+        # The :if's conjuncts that read no candidate variable ((hand-empty), (arm-at ?a)) are
+        # asked once per decision: when they fail, the rule applies to no candidate there.
+        self.pre: Gen | None = None
+        if rule.cond is not None:
+            own = frozenset(t for t in rule.candidate.args if ast.is_var(t)) - goal_vars
+            parts = rule.cond.args if isinstance(rule.cond, ast.And) else (rule.cond,)
+            free = tuple(a for a in parts if not a.fv & own)
+            if free:
+                f = free[0] if len(free) == 1 else ast.And(
+                    free, frozenset().union(*(a.fv for a in free)))
+                self.pre = ev.gen(f, goal_vars)
 
-    def select_many(self, env0: Env, live: list[Candidate], view: View) -> list[Candidate] | None:
+    def select_many(self, env0: Env, live: list[Candidate], view: View,
+                    index: CandidateIndex | None = None) -> list[Candidate] | None:
         """The candidates this select keeps, from its generated solutions; None when there
-        are more solutions than candidates (testing each candidate is then cheaper)."""
+        are more solutions than candidates (testing each candidate is then cheaper).
+
+        ``index`` (from :meth:`index`, for ``live`` as given) finds the kept ones without
+        scanning ``live``: an arm move's 64 candidates, one kept."""
         assert self.fast is not None
         limit = 2 * len(live)
         proj = self.proj
@@ -127,9 +156,13 @@ class Program:
             if n >= limit:
                 return None
             sols.add(sol[proj[0]] if one else tuple([sol[v] for v in proj]))
+        checks = [(i, env0[v]) for i, v in self.goal_pos if v in env0]
+        if index is not None:
+            hits = [h for s in sols for h in index.get(s, ())]
+            hits.sort(key=_first)
+            return [c for _, c in hits if all(c.args[i] == x for i, x in checks)]
         p = self.rule.candidate
         name, positive, pos = p.name, p.positive, self.proj_pos
-        checks = [(i, env0[v]) for i, v in self.goal_pos if v in env0]
         if one and not checks:
             (i0,) = pos
             return [c for c in live
@@ -139,40 +172,70 @@ class Program:
                 and all(c.args[i] == x for i, x in checks)
                 and (c.args[pos[0]] if one else tuple([c.args[i] for i in pos])) in sols]
 
+    def index(self, live: list[Candidate]) -> CandidateIndex:
+        """``live``'s candidates matching the pattern, by the values :meth:`select_many`
+        projects solutions on, with their positions in ``live``."""
+        p = self.rule.candidate
+        pos = self.proj_pos
+        out: CandidateIndex = {}
+        for j, c in enumerate(live):
+            if c.name == p.name and c.positive == p.positive:
+                k = c.args[pos[0]] if len(pos) == 1 else tuple([c.args[i] for i in pos])
+                out.setdefault(k, []).append((j, c))
+        return out
+
     def goal_env(self, view: View) -> Env | None:
-        """Bindings from the goal decided for, or None when the rule's :goal does not match."""
+        """Bindings from the goal decided for, or None when the rule's :goal does not match
+        or its candidate-independent conditions fail (it applies to no candidate then)."""
         g = self.rule.goal
         if g is None:
-            return {}
-        cur = view.current
-        if cur is None or cur[0][0] != g.name or cur[1] != g.positive:
+            env: Env | None = {}
+        else:
+            cur = view.current
+            if cur is None or cur[0][0] != g.name or cur[1] != g.positive:
+                return None
+            env = match(g.args, cur[0][1:], {})
+        if env is not None and self.pre is not None and next(
+                iter(self.pre(env, view)), None) is None:
             return None
-        return match(g.args, cur[0][1:], {})
+        return env
 
-    def envs(self, env0: Env, c: Candidate, view: View) -> Iterable[Env]:
+    def _bind(self, env0: Env, c: Candidate) -> Env | None:
+        """``env0`` extended by matching the candidate pattern, or None."""
         p = self.rule.candidate
         if p.name != c.name or p.positive != c.positive:
-            return ()
+            return None
         if self.plain and not env0:
-            env: Env | None = dict(zip(self.pvars, c.args, strict=True))
-        else:
-            env = match(p.args, c.args, env0) if p.args else env0
+            return dict(zip(self.pvars, c.args, strict=True))
+        return match(p.args, c.args, env0) if p.args else env0
+
+    def _solutions(self, env: Env, view: View, env0: Env) -> tuple[tuple[str, ...],
+                                                                     list[tuple[str, ...]]]:
+        """The :if's solutions (values of ``cond_out``) for ``env``, shared within a decision
+        by the candidates agreeing on ``cond_in``; with the group's key."""
+        assert self.cond is not None
+        memo_for = self._memo_for
+        if memo_for is None or memo_for[0] is not view or memo_for[1] is not env0:
+            self._memo = {}
+            self._groups = {}
+            self._memo_for = (view, env0)
+        key = tuple([env[v] for v in self.cond_in])
+        sols = self._memo.get(key)
+        if sols is None:
+            out = self.cond_out
+            sols = self._memo[key] = [tuple([s[v] for v in out]) for s in self.cond(env, view)]
+        return key, sols
+
+    def envs(self, env0: Env, c: Candidate, view: View) -> Iterable[Env]:
+        env = self._bind(env0, c)
         if env is None:
             return ()
         if self.cond is None:
             return (env,)
-        memo_for = self._memo_for
-        if memo_for is None or memo_for[0] is not view or memo_for[1] is not env0:
-            self._memo = {}
-            self._memo_for = (view, env0)
-        key = tuple([env[v] for v in self.cond_in])
-        sols = self._memo.get(key)
-        out = self.cond_out
-        if sols is None:
-            sols = self._memo[key] = [tuple([s[v] for v in out]) for s in self.cond(env, view)]
-        if not out:
+        sols = self._solutions(env, view, env0)[1]
+        if not self.cond_out:
             return (env,) if sols else ()
-        return _extended(env, out, sols)
+        return _extended(env, self.cond_out, sols)
 
     def satisfies(self, env0: Env, c: Candidate, view: View) -> bool:
         test = self.test
@@ -190,14 +253,57 @@ class Program:
         With ``cutoff`` (the best key of other candidates), bindings whose key prefix already
         exceeds it are given up early, and a candidate whose every binding does gets
         ``WORSE``: only whether it can equal or beat ``cutoff`` matters then."""
+        if not self.shared:
+            return self._best(self.envs(env0, c, view), view, cutoff, (), 0)
+        env = self._bind(env0, c)
+        if env is None:
+            return None
+        gkey, sols = self._solutions(env, view, env0)
+        group = self._groups.get(gkey)
+        if group is None:
+            group = self._groups[gkey] = self._group_best(env, sols, view)
+        prefix, tied = group
+        n = self.shared
+        if prefix is None or n == len(self.keys):
+            return prefix
+        if cutoff is not None and prefix > cutoff[:n]:
+            return WORSE
+        return self._best(_extended(env, self.cond_out, tied), view, cutoff, prefix, n)
+
+    def _group_best(self, env: Env, sols: list[tuple[str, ...]], view: View
+                    ) -> tuple[Key | None, list[tuple[str, ...]]]:
+        """The best value of the shared leading keys over a group's solutions, and the
+        solutions that reach it."""
+        best: Key | None = None
+        tied: list[tuple[str, ...]] = []
+        sign, vals = self.sign, self.keys[:self.shared]
+        for sol, e in zip(sols, _extended(env, self.cond_out, sols), strict=True):
+            key: list[float] = []
+            for val in vals:
+                v = val(e, view)
+                if v is None:
+                    break
+                key.append(sign * v)
+            else:
+                k = tuple(key)
+                if best is None or k < best:
+                    best, tied = k, [sol]
+                elif k == best:
+                    tied.append(sol)
+        return best, tied
+
+    def _best(self, envs: Iterable[Env], view: View, cutoff: Key | None, prefix: Key,
+              start: int) -> Key | None:
+        """The least key over ``envs``, its first ``start`` components being ``prefix``."""
         best: Key | None = None
         pruned = False
         sign = self.sign
-        for env in self.envs(env0, c, view):
+        vals = self.keys
+        for env in envs:
             ref = best if best is not None and (cutoff is None or best < cutoff) else cutoff
-            key: list[float] = []
-            for j, val in enumerate(self.keys):
-                v = val(env, view)
+            key: list[float] = list(prefix)
+            for j in range(start, len(vals)):
+                v = vals[j](env, view)
                 if v is None:
                     break
                 key.append(sign * v)
@@ -221,6 +327,10 @@ class Program:
 
 
 WORSE: Key = (float("inf"),)  # a key known to be worse than the cutoff it was computed for
+
+
+def _first(hit: tuple[int, Candidate]) -> int:
+    return hit[0]
 
 
 def _extended(env: Env, out: tuple[str, ...], sols: list[tuple[str, ...]]) -> Iterator[Env]:
@@ -258,10 +368,16 @@ class RulePolicy:
         self._by_choice = {c: rules.for_choice(c) for c in Choice}
         self._evaluator: Evaluator | None = None
         self._progs: dict[str, Program] = {}
+        # per choice: its (rule, program) pairs of each action, in file order
+        self._kinds: dict[Choice, Kinds] = {}
+        self._compiled: list[tuple[Evaluator, dict[str, Program], dict[Choice, Kinds]]] = []
         self._last_goal: Goal | None = None
         self._cand_key: tuple[object, object] | None = None
         self._cand_cache: dict[int, Candidate] = {}
         self._action_cands: list[Candidate | None] = []
+        self._lists: dict[tuple[int, ...], list[Candidate]] = {}
+        self._indexes: dict[tuple[str, int], CandidateIndex] = {}
+        self._listed: list[Candidate] | None = None  # this decision's list, if a cached one
 
     # ------------------------------------------------------------ Policy protocol
 
@@ -330,29 +446,36 @@ class RulePolicy:
         ordered; ``goal`` is the goal decided for (the parent goal for goal choices), ``order``
         the fallback's order for the survivors (default: as given)."""
         gt = ctx.gt
+        self._listed = None
         if choice is Choice.GOAL:
             cands = [self._goal_candidate(gt, g) for g in items]
         elif choice is Choice.OPERATOR:
             cands = [Candidate(n, n, (), True, Choice.OPERATOR) for n in items]
         else:
             self._cands(gt)
-            known = self._action_cands
-            cands = [known[i] or self._action_candidate(gt, i) for i in items]
-        return self._decide(choice, self._by_choice[choice], ctx, goal, cands,
-                            order or (lambda xs: xs))
+            # A goal's achievers come as the same list again and again: their candidates
+            # (and the selects' indexes of them) are built once.
+            ids = tuple(items)
+            cands = self._lists.get(ids)  # type: ignore[assignment]
+            if cands is None:
+                known = self._action_cands
+                cands = self._lists[ids] = [known[i] or self._action_candidate(gt, i)
+                                            for i in items]
+            self._listed = cands
+        return self._decide(choice, ctx, goal, cands, order or (lambda xs: xs))
 
     def _decide(
-        self, choice: Choice, rules: list[Rule], ctx: Context, goal: Goal | None,
-        cands: list[Candidate], order: Callable[[list[Any]], list[Any]],
+        self, choice: Choice, ctx: Context, goal: Goal | None, cands: list[Candidate],
+        order: Callable[[list[Any]], list[Any]],
     ) -> list[Any]:
-        progs = self._programs(ctx.gt)
+        self._programs(ctx.gt)
+        selects, rejects, prefers = self._kinds[choice]
         view = self._view(ctx, goal)
         fired: list[Fired] = []
         live = cands
-        for r in rules:
-            if r.action is not Action.SELECT or len(live) <= 1:
-                continue
-            prog = progs[r.name]
+        for r, prog in selects:
+            if len(live) <= 1:
+                break
             env0 = prog.goal_env(view)
             if env0 is None:
                 continue
@@ -370,17 +493,19 @@ class RulePolicy:
                 best = min(defined)
                 kept = [c for c, k in zip(live, keys, strict=True) if k == best]
             else:
-                got = prog.select_many(env0, live, view) if prog.fast is not None else None
+                got = None
+                if prog.fast is not None:
+                    index = self._index(prog, live) if live is self._listed else None
+                    got = prog.select_many(env0, live, view, index)
                 kept = got if got is not None else [
                     c for c in live if prog.satisfies(env0, c, view)]
                 if not kept:
                     continue
             fired.append(Fired(r.name, f"kept {len(kept)} of {len(live)}"))
             live = kept
-        for r in rules:
-            if r.action is not Action.REJECT or not live:
-                continue
-            prog = progs[r.name]
+        for r, prog in rejects:
+            if not live:
+                break
             env0 = prog.goal_env(view)
             if env0 is None:
                 continue
@@ -390,10 +515,7 @@ class RulePolicy:
                 live = kept
         if len(live) > 1:
             table: list[list[Key]] = [[] for _ in live]
-            for r in rules:
-                if r.action is not Action.PREFER:
-                    continue
-                prog = progs[r.name]
+            for r, prog in prefers:
                 env0 = prog.goal_env(view)
                 if env0 is None:
                     continue
@@ -422,9 +544,25 @@ class RulePolicy:
     # ------------------------------------------------------------ plumbing
 
     def _programs(self, gt: GroundTask) -> dict[str, Program]:
-        if self._evaluator is None or not self._evaluator.rebind(gt):
-            ev = self._evaluator = Evaluator(gt, self.rules.var_types)
-            self._progs = {r.name: Program(r, ev) for r in self.rules.rules}
+        if self._evaluator is not None and self._evaluator.rebind(gt):
+            return self._progs
+        # A replanner alternates goals (the scenario's, a repair's target): the rules stay
+        # compiled for the last few, the oldest is let go.
+        found = next((c for c in self._compiled if c[0].rebind(gt)), None)
+        if found is None:
+            ev = Evaluator(gt, self.rules.var_types)
+            progs = {r.name: Program(r, ev) for r in self.rules.rules}
+            kinds = {c: tuple([(r, progs[r.name]) for r in self._by_choice[c]
+                               if r.action is a]
+                              for a in (Action.SELECT, Action.REJECT, Action.PREFER))
+                     for c in Choice}
+            found = (ev, progs, kinds)
+            if len(self._compiled) >= COMPILED_KEPT:
+                self._compiled.pop(0)[0].close()
+        else:
+            self._compiled.remove(found)
+        self._compiled.append(found)
+        self._evaluator, self._progs, self._kinds = found
         return self._progs
 
     def _view(self, ctx: Context, goal: Goal | None) -> View:
@@ -454,6 +592,14 @@ class RulePolicy:
             c = self._action_cands[i] = Candidate(i, a.name, a.args, True, Choice.BINDINGS)
         return c
 
+    def _index(self, prog: Program, cands: list[Candidate]) -> CandidateIndex:
+        """``prog``'s index of a cached candidate list (kept alive by ``_lists``)."""
+        key = (prog.rule.name, id(cands))
+        got = self._indexes.get(key)
+        if got is None:
+            got = self._indexes[key] = prog.index(cands)
+        return got
+
     def _cands(self, gt: GroundTask) -> dict[int, Candidate]:
         """Candidates by goal or action id, kept while the ids mean the same (one grounding,
         rebased ones included)."""
@@ -461,6 +607,8 @@ class RulePolicy:
         if key is None or key[0] is not gt.facts or key[1] is not gt.actions:
             self._cand_cache = {}
             self._action_cands = [None] * len(gt.actions)
+            self._lists = {}
+            self._indexes = {}
             self._cand_key = (gt.facts, gt.actions)
         return self._cand_cache
 

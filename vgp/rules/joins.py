@@ -1,0 +1,181 @@
+"""Conjunctions compiled to Python source: one generator of nested loops per join.
+
+The closure form of a join (:meth:`vgp.rules.evaluate.Evaluator._join`) chains one generator
+per conjunct and copies the bindings into a new dictionary at every level; on an 8x8 board a
+rule-guided plan spends a third of its time there. Here the same join order becomes one
+function whose variables are locals, whose tests are inline expressions, and which builds a
+dictionary only for each solution it yields. Conjunctions that bind a variable by anything but
+an atom (an ``or``, an ``exists``, enumeration over a type) stay in closure form.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from typing import TYPE_CHECKING, Any
+
+from vgp.rules import ast
+from vgp.rules.ast import GoalKind
+
+if TYPE_CHECKING:
+    from vgp.rules.evaluate import Evaluator, Gen
+
+Ranker = Callable[[ast.Formula, set[str]], "tuple[int, ...] | None"]
+
+
+class _Emitter:
+    def __init__(self, ev: Evaluator, bound: frozenset[str]) -> None:
+        self.ev = ev
+        self.lines: list[str] = []
+        self.depth = 1
+        self.names: dict[str, str] = {}  # variable -> local name
+        self.consts: dict[str, Any] = {}
+        self.entry = sorted(bound)
+        self.new: list[str] = []  # variables bound here, in binding order
+        self.uses_state = False
+
+    def emit(self, line: str) -> None:
+        self.lines.append("    " * self.depth + line)
+
+    def const(self, value: Any) -> str:
+        name = f"c{len(self.consts)}"
+        self.consts[name] = value
+        return name
+
+    def var(self, v: str) -> str:
+        got = self.names.get(v)
+        if got is None:  # bound on entry: read once from the environment
+            got = self.names[v] = f"v{len(self.names)}"
+            self.lines.insert(1, f"    {got} = env[{v!r}]")
+        return got
+
+    def term(self, t: ast.Term) -> str:
+        return self.var(t) if ast.is_var(t) else repr(t)
+
+    def atom(self, pred: str, args: tuple[ast.Term, ...]) -> str:
+        return "(" + ", ".join([repr(pred), *(self.term(t) for t in args)]) + ",)"
+
+    def fail(self) -> str:
+        return "continue" if self.depth > 1 else "return"
+
+    def require(self, cond: str) -> None:
+        self.emit(f"if not ({cond}): {self.fail()}")
+
+    # ---- tests (every variable bound)
+
+    def test(self, f: ast.Formula) -> str | None:
+        if isinstance(f, ast.Truth):
+            return "True" if f.value else "False"
+        if isinstance(f, ast.Same):
+            return f"{self.term(f.left)} == {self.term(f.right)}"
+        if isinstance(f, ast.Atom):
+            a = self.atom(f.pred, f.args)
+            if f.static:
+                return f"{a} in statics"
+            self.uses_state = True
+            return f"fid.get({a}) in state"
+        if isinstance(f, ast.GoalRef):
+            a = self.atom(f.pred, f.args)
+            g = f"({a}, {f.positive})"
+            if f.kind is GoalKind.CURRENT:
+                return f"view.current == {g}"
+            if f.kind is GoalKind.STACK:
+                return f"{g} in view.stack"
+            if f.kind is GoalKind.GOAL:
+                return f"{g} in goals"
+            return f"({g} in goals and true_in({a}, view) != {f.positive})"
+        if isinstance(f, ast.Not):
+            inner = self.test(f.arg)
+            return None if inner is None else f"not ({inner})"
+        return None
+
+    def closure_test(self, f: ast.Formula) -> str:
+        """A test with no inline form, called on the bindings so far."""
+        t = self.const(self.ev.test(f, frozenset(f.fv)))
+        env = self.env_expr([v for v in sorted(f.fv) if v in self.new])
+        return f"{t}({env}, view)"
+
+    def env_expr(self, extra: list[str]) -> str:
+        if not extra:
+            return "env"
+        items = ", ".join(f"{v!r}: {self.names[v]}" for v in extra)
+        return f"{{**env, {items}}}"
+
+    # ---- generators
+
+    def loop(self, f: ast.Atom | ast.GoalRef, bound: set[str]) -> None:
+        args = f.args
+        key = next((i for i, t in enumerate(args) if not ast.is_var(t) or t in bound), None)
+        pred = repr(f.pred)
+        if isinstance(f, ast.Atom):
+            src = "statics_facts" if f.static else "sf"
+            if not f.static:
+                self.uses_state = True
+            if key is None:
+                it = f"{src}.by_pred.get({pred}, ())"
+            else:
+                it = f"{src}.lookup({pred}, {key}, {self.term(args[key])})"
+        elif f.kind in (GoalKind.GOAL, GoalKind.PENDING):
+            src = f"goal_facts[{f.positive}]"
+            it = (f"{src}.by_pred.get({pred}, ())" if key is None
+                  else f"{src}.lookup({pred}, {key}, {self.term(args[key])})")
+        else:
+            entries = "(view.current,)" if f.kind is GoalKind.CURRENT else "view.stack"
+            it = (f"[e[0][1:] for e in {entries} if e is not None and e[1] == {f.positive} "
+                  f"and e[0][0] == {pred}]")
+            key = None
+        t = f"t{self.depth}"
+        self.emit(f"for {t} in {it}:")
+        self.depth += 1
+        fresh: dict[str, int] = {}
+        for i, a in enumerate(args):
+            if i == key:
+                continue
+            if not ast.is_var(a) or a in bound:
+                self.require(f"{t}[{i}] == {self.term(a)}")
+            elif a in fresh:
+                self.require(f"{t}[{i}] == {self.names[a]}")
+            else:
+                fresh[a] = i
+                name = self.names[a] = f"v{len(self.names)}"
+                self.emit(f"{name} = {t}[{i}]")
+                self.new.append(a)
+        if isinstance(f, ast.GoalRef) and f.kind is GoalKind.PENDING:
+            self.require(f"true_in(({pred}, *{t}), view) != {f.positive}")
+
+
+def compile_join(ev: Evaluator, f: ast.And, bound: frozenset[str], namespace: dict[str, Any],
+                 test_rank: Callable[[ast.Formula], int], gen_rank: Ranker) -> Gen | None:
+    """``f`` as one generated function, in the join order of the closure form; None when a
+    conjunct binds variables other than by an atom. ``namespace`` holds what the code reads:
+    ``statics``, ``statics_facts``, ``fid``, ``goals``, ``goal_facts``, ``true_in``,
+    ``state_facts``."""
+    em = _Emitter(ev, bound)
+    em.lines.append("def join(env, view):")
+    remaining = list(f.args)
+    b = set(bound)
+    while remaining:
+        ready = sorted((c for c in remaining if c.fv <= b), key=test_rank)
+        if ready:
+            for c in ready:
+                inline = em.test(c)
+                em.require(inline if inline is not None else em.closure_test(c))
+                remaining.remove(c)
+            continue
+        gens = [(rank, c) for c in remaining if (rank := gen_rank(c, b)) is not None]
+        if not gens:
+            return None
+        best = min(gens, key=lambda rc: rc[0])[1]
+        if not isinstance(best, ast.Atom | ast.GoalRef):
+            return None
+        em.loop(best, b)
+        remaining.remove(best)
+        b |= best.fv
+    em.emit(f"yield {em.env_expr(em.new)}")
+    if em.uses_state:
+        em.lines.insert(1, "    state = view.state")
+        em.lines.insert(2, "    sf = state_facts(view)")
+    scope = {**namespace, **em.consts}
+    exec(compile("\n".join(em.lines), "<rule join>", "exec"), scope)
+    # popped: a function in its own globals would be a reference cycle
+    fn: Callable[[dict[str, str], Any], Iterator[dict[str, str]]] = scope.pop("join")
+    return fn
