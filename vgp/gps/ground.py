@@ -322,25 +322,39 @@ def _ground(task: Task, max_actions: int, deadline: float | None) -> GroundTask:
         cost_of[op.name] = _cost_function(task, op, vi)
     actions: list[GroundAction] = []
     # Equal fact sets are shared: most actions' sets recur (an arm move's precondition is
-    # that of every move from the same cell), and building them dominates this loop.
-    sets: dict[tuple[int, ...], frozenset[int]] = {}
+    # that of every move from the same cell), and building them dominates this loop. Built
+    # an operator at a time, a column per pattern: one comprehension per pattern, not one
+    # per action and pattern.
+    sets: dict[tuple[int, ...], frozenset[int]] = {(): frozenset()}
 
-    def fset(ids: list[int]) -> frozenset[int]:
-        key = tuple(ids)
-        got = sets.get(key)
-        if got is None:
-            got = sets[key] = frozenset(ids)
-        return got
+    def column_sets(cols: list[list[Atom]], n: int) -> list[frozenset[int]]:
+        if not cols:
+            return [sets[()]] * n
+        out = []
+        for key in zip(*([fact_id[a] for a in col] for col in cols)):
+            got = sets.get(key)
+            if got is None:
+                got = sets[key] = frozenset(key)
+            out.append(got)
+        return out
 
-    for name, args in sorted(grounded):
-        bpre, bneg, badd, bdel = builders[name]
-        pre = fset([fid(b(args)) for b in bpre])
-        neg = fset([fid(b(args)) for b in bneg])
-        add = fset([fid(b(args)) for b in badd])
-        delete = fset([fid(b(args)) for b in bdel])
-        if delete & add:
-            delete = delete - add
-        actions.append(GroundAction(name, args, pre, neg, add, delete, cost_of[name](args)))
+    by_op: dict[str, list[tuple[str, ...]]] = {}
+    for name, args in grounded:
+        by_op.setdefault(name, []).append(args)
+    for name in sorted(by_op):  # actions in (name, arguments) order, as plans' ties expect
+        arg_list = sorted(by_op[name])
+        n = len(arg_list)
+        groups = [[[b(args) for args in arg_list] for b in pats] for pats in builders[name]]
+        # Fact ids in order of first use, action by action (pre, neg, add, delete): the
+        # numbering, and with it every tie the search breaks by id, as built one by one.
+        for a in dict.fromkeys(a for row in zip(*(c for g in groups for c in g)) for a in row):
+            fid(a)
+        cost = cost_of[name]
+        columns = zip(arg_list, *(column_sets(g, n) for g in groups), strict=True)
+        for args, pre, neg, add, delete in columns:
+            if delete & add:
+                delete = delete - add
+            actions.append(GroundAction(name, args, pre, neg, add, delete, cost(args)))
     init = frozenset(fid(a) for a in task.init if a[0] not in statics)
     # A false static goal keeps its own fact id: no action adds it, so it is unreachable.
     goal = frozenset(fid(g) for g in task.goal if g[0] not in statics or g not in task.init)
