@@ -283,8 +283,10 @@ class Planner:
     grounding is reused when the new problem has the same objects, static facts and action
     costs and its initial state lies within the grounding's reachable facts (relaxed
     reachability is monotone, so every action reachable from it is already grounded);
-    otherwise the problem is grounded afresh and cached. No validation here: callers that
-    need it call :func:`vgp.validate.validate` on the plan.
+    otherwise the problem is grounded afresh and cached. A fresh grounding is moved out of the
+    cyclic garbage collector's generations (``gc.freeze``, process-wide): it lives for many
+    plans, and collections then scan only what is new. No validation here: callers that need
+    it call :func:`vgp.validate.validate` on the plan.
     """
 
     def __init__(self, domain_path: str | Path, rules: RulesChoice = "default",

@@ -179,6 +179,9 @@ FORMULAS = [
     ("(!= ?r hall)", True),
     ("(= hall hall)", True),
     ("true", True),
+    ("(and)", True),
+    ("(or)", False),
+    ("(not (and (lit ?r) (or)))", True),
     ("false", False),
 ]
 

@@ -331,7 +331,7 @@ def _ground(task: Task, max_actions: int, deadline: float | None) -> GroundTask:
         if not cols:
             return [sets[()]] * n
         out = []
-        for key in zip(*([fact_id[a] for a in col] for col in cols)):
+        for key in zip(*([fact_id[a] for a in col] for col in cols), strict=True):
             got = sets.get(key)
             if got is None:
                 got = sets[key] = frozenset(key)
@@ -347,7 +347,8 @@ def _ground(task: Task, max_actions: int, deadline: float | None) -> GroundTask:
         groups = [[[b(args) for args in arg_list] for b in pats] for pats in builders[name]]
         # Fact ids in order of first use, action by action (pre, neg, add, delete): the
         # numbering, and with it every tie the search breaks by id, as built one by one.
-        for a in dict.fromkeys(a for row in zip(*(c for g in groups for c in g)) for a in row):
+        rows = zip(*(c for g in groups for c in g), strict=True)
+        for a in dict.fromkeys(a for row in rows for a in row):
             fid(a)
         cost = cost_of[name]
         columns = zip(arg_list, *(column_sets(g, n) for g in groups), strict=True)

@@ -102,10 +102,8 @@ class _LiftedEvaluator(Evaluator):
 
     pending: dict[bool, LiftedState]
 
-    def _source(self, f: ast.Atom | ast.GoalRef, view: View) -> Any:
-        if isinstance(f, ast.GoalRef) and f.kind is ast.GoalKind.PENDING:
-            return self.pending[f.positive]
-        return super()._source(f, view)
+    def pending_facts(self, positive: bool, view: View) -> Any:
+        return self.pending[positive]
 
 
 class _Identity:

@@ -18,11 +18,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 from vgp.gps.ground import GroundTask, same_mapping
 from vgp.rules import ast
 from vgp.rules.ast import GoalKind
-from vgp.rules.joins import compile_join
+from vgp.rules.joins import compile_join, compile_test
 
 Env = dict[str, str]
 Args = tuple[str, ...]
@@ -259,7 +260,20 @@ class Evaluator:
             got = self._compiled[key] = self._val(e, bound)
         return got  # type: ignore[return-value]
 
+    def _namespace(self) -> dict[str, Any]:
+        """What generated rule code reads (:mod:`vgp.rules.joins`)."""
+        return {
+            "statics": self._static_set, "statics_facts": self._statics,
+            "fid": self.gt.fact_id, "goals": self._goal_set, "goal_facts": self._goal_facts,
+            "true_in": self.true_in, "state_facts": self.state_facts,
+            "pending_facts": self.pending_facts,
+        }
+
     def _test(self, f: ast.Formula, bound: Bound) -> Test:
+        if SOURCE_JOINS and not isinstance(f, ast.Exists | ast.Compare | ast.Truth):
+            fast = compile_test(self, f, self._namespace(), _test_rank)
+            if fast is not None:
+                return fast
         if isinstance(f, ast.Atom):
             build = _atom_builder(f.pred, f.args)
             if f.static:
@@ -402,10 +416,17 @@ class Evaluator:
                 yield out
         return atoms
 
+    def pending_facts(self, positive: bool, view: View) -> Any:
+        """What a ``pending`` generator scans: here every goal of that sign (filtered by the
+        state after); the lifted engine keeps an index of the pending ones instead."""
+        return self._goal_facts[positive]
+
     def _source(self, f: ast.Atom | ast.GoalRef, view: View) -> _Facts | None:
         if isinstance(f, ast.Atom):
             return self._statics if f.static else self.state_facts(view)
-        if f.kind is GoalKind.GOAL or f.kind is GoalKind.PENDING:
+        if f.kind is GoalKind.PENDING:
+            return self.pending_facts(f.positive, view)  # type: ignore[no-any-return]
+        if f.kind is GoalKind.GOAL:
             return self._goal_facts[f.positive]
         facts = _Facts()
         entries = [view.current] if f.kind is GoalKind.CURRENT else list(view.stack)
@@ -423,12 +444,7 @@ class Evaluator:
     def _join(self, f: ast.And, bound: Bound) -> Gen:
         """A conjunction in a fixed join order: ready tests first, then the best generator;
         as generated source when its conjuncts allow (:mod:`vgp.rules.joins`)."""
-        namespace = {
-            "statics": self._static_set, "statics_facts": self._statics,
-            "fid": self.gt.fact_id, "goals": self._goal_set, "goal_facts": self._goal_facts,
-            "true_in": self.true_in, "state_facts": self.state_facts,
-        }
-        fast = compile_join(self, f, bound, namespace, _test_rank, _gen_rank) \
+        fast = compile_join(self, f, bound, self._namespace(), _test_rank, _gen_rank) \
             if SOURCE_JOINS else None
         if fast is not None:
             return fast

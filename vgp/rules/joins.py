@@ -10,21 +10,23 @@ an atom (an ``or``, an ``exists``, enumeration over a type) stay in closure form
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from vgp.rules import ast
 from vgp.rules.ast import GoalKind
 
 if TYPE_CHECKING:
-    from vgp.rules.evaluate import Evaluator, Gen
+    from vgp.rules.evaluate import Evaluator, Gen, Test
 
 Ranker = Callable[[ast.Formula, set[str]], "tuple[int, ...] | None"]
 
 
 class _Emitter:
-    def __init__(self, ev: Evaluator, bound: frozenset[str]) -> None:
+    def __init__(self, ev: Evaluator, bound: frozenset[str],
+                 rank: Callable[[ast.Formula], int] = lambda f: 0) -> None:
         self.ev = ev
+        self.rank = rank  # the closure form's order of a conjunction's tests
         self.lines: list[str] = []
         self.depth = 1
         self.names: dict[str, str] = {}  # variable -> local name
@@ -86,6 +88,12 @@ class _Emitter:
         if isinstance(f, ast.Not):
             inner = self.test(f.arg)
             return None if inner is None else f"not ({inner})"
+        if isinstance(f, ast.And | ast.Or):
+            args = sorted(f.args, key=self.rank) if isinstance(f, ast.And) else f.args
+            parts = [self.test(a) or self.closure_test(a) for a in args]
+            if not parts:  # the empty conjunction holds, the empty disjunction does not
+                return "True" if isinstance(f, ast.And) else "False"
+            return "(" + (" and " if isinstance(f, ast.And) else " or ").join(parts) + ")"
         return None
 
     def closure_test(self, f: ast.Formula) -> str:
@@ -115,7 +123,8 @@ class _Emitter:
             else:
                 it = f"{src}.lookup({pred}, {key}, {self.term(args[key])})"
         elif f.kind in (GoalKind.GOAL, GoalKind.PENDING):
-            src = f"goal_facts[{f.positive}]"
+            src = (f"goal_facts[{f.positive}]" if f.kind is GoalKind.GOAL
+                   else f"pending_facts({f.positive}, view)")
             it = (f"{src}.by_pred.get({pred}, ())" if key is None
                   else f"{src}.lookup({pred}, {key}, {self.term(args[key])})")
         else:
@@ -143,12 +152,33 @@ class _Emitter:
             self.require(f"true_in(({pred}, *{t}), view) != {f.positive}")
 
 
+def compile_test(ev: Evaluator, f: ast.Formula, namespace: dict[str, Any],
+                 test_rank: Callable[[ast.Formula], int]) -> Test | None:
+    """``f`` (every variable bound) as one generated expression; None when no part of it
+    has an inline form (an ``exists``, a comparison: the closure is as good)."""
+    em = _Emitter(ev, frozenset(f.fv), test_rank)
+    em.lines.append("def test(env, view):")
+    expr = em.test(f)
+    if expr is None:
+        return None
+    if em.uses_state:
+        em.lines.insert(1, "    state = view.state")
+    em.emit(f"return {expr}")
+    return _define(em, namespace, "test")  # type: ignore[no-any-return]
+
+
+def _define(em: _Emitter, namespace: dict[str, Any], name: str) -> Any:
+    scope = {**namespace, **em.consts}
+    exec(compile("\n".join(em.lines), f"<rule {name}>", "exec"), scope)
+    return scope.pop(name)  # popped: a function in its own globals would be a cycle
+
+
 def compile_join(ev: Evaluator, f: ast.And, bound: frozenset[str], namespace: dict[str, Any],
                  test_rank: Callable[[ast.Formula], int], gen_rank: Ranker) -> Gen | None:
     """``f`` as one generated function, in the join order of the closure form; None when a
     conjunct binds variables other than by an atom. ``namespace`` holds what the code reads:
     ``statics``, ``statics_facts``, ``fid``, ``goals``, ``goal_facts``, ``true_in``,
-    ``state_facts``."""
+    ``state_facts``, ``pending_facts``."""
     em = _Emitter(ev, bound)
     em.lines.append("def join(env, view):")
     remaining = list(f.args)
@@ -174,8 +204,4 @@ def compile_join(ev: Evaluator, f: ast.And, bound: frozenset[str], namespace: di
     if em.uses_state:
         em.lines.insert(1, "    state = view.state")
         em.lines.insert(2, "    sf = state_facts(view)")
-    scope = {**namespace, **em.consts}
-    exec(compile("\n".join(em.lines), "<rule join>", "exec"), scope)
-    # popped: a function in its own globals would be a reference cycle
-    fn: Callable[[dict[str, str], Any], Iterator[dict[str, str]]] = scope.pop("join")
-    return fn
+    return _define(em, namespace, "join")  # type: ignore[no-any-return]

@@ -103,6 +103,11 @@ class Program:
         cfv = rule.cond.fv if rule.cond is not None else frozenset()
         self.cond_in = tuple(sorted(cfv & bound0))
         self.cond_out = tuple(sorted(cfv - bound0))
+        # Where the candidate's own arguments give cond_in: its group is found without
+        # binding anything (most candidates of a keyed select are settled by their group).
+        self.cond_in_pos: tuple[int, ...] | None = None
+        if self.plain and set(self.cond_in) <= set(args):
+            self.cond_in_pos = tuple(args.index(v) for v in self.cond_in)
         self._memo: dict[tuple[str, ...], list[tuple[str, ...]]] = {}
         self._memo_for: tuple[object, object] | None = None
         # A plain select whose formula binds its variables through facts is answered set at
@@ -253,6 +258,21 @@ class Program:
         With ``cutoff`` (the best key of other candidates), bindings whose key prefix already
         exceeds it are given up early, and a candidate whose every binding does gets
         ``WORSE``: only whether it can equal or beat ``cutoff`` matters then."""
+        pos = self.cond_in_pos
+        memo_for = self._memo_for
+        if (pos is not None and memo_for is not None and memo_for[0] is view
+                and memo_for[1] is env0 and c.name == self.rule.candidate.name
+                and c.positive == self.rule.candidate.positive):
+            gkey = tuple([c.args[i] for i in pos])
+            if self._memo.get(gkey) == []:
+                return None  # the group has no bindings
+            group = self._groups.get(gkey)
+            if group is not None:
+                prefix, tied = group
+                if prefix is None or self.shared == len(self.keys):
+                    return prefix
+                if cutoff is not None and prefix > cutoff[:self.shared]:
+                    return WORSE
         if not self.shared:
             return self._best(self.envs(env0, c, view), view, cutoff, (), 0)
         env = self._bind(env0, c)
