@@ -23,7 +23,7 @@ from typing import Any
 from vgp.gps.ground import GroundTask, same_mapping
 from vgp.rules import ast
 from vgp.rules.ast import GoalKind
-from vgp.rules.joins import compile_join, compile_test
+from vgp.rules.joins import compile_join, compile_test, compile_val
 
 Env = dict[str, str]
 Args = tuple[str, ...]
@@ -266,7 +266,7 @@ class Evaluator:
             "statics": self._static_set, "statics_facts": self._statics,
             "fid": self.gt.fact_id, "goals": self._goal_set, "goal_facts": self._goal_facts,
             "true_in": self.true_in, "state_facts": self.state_facts,
-            "pending_facts": self.pending_facts,
+            "pending_facts": self.pending_facts, "fval": self.function_value,
         }
 
     def _test(self, f: ast.Formula, bound: Bound) -> Test:
@@ -492,9 +492,23 @@ class Evaluator:
 
     # ------------------------------------------------------------ expressions
 
+    def function_value(self, key: tuple[str, tuple[str, ...]]) -> float | None:
+        """A static function's value (None where the problem gives none), looked up once."""
+        try:
+            return self._values[key]
+        except KeyError:
+            pass
+        v = self.gt.task.functions.get(key)
+        out = self._values[key] = None if v is None else float(v)
+        return out
+
     def _val(self, e: ast.Expr, bound: Bound) -> Val:
         """``e`` as a function; ``None`` where undefined (a function without a value, division
         by zero, the minimum of nothing)."""
+        if SOURCE_JOINS and isinstance(e, ast.IfExpr | ast.Func) and e.fv <= bound:
+            fast = compile_val(self, e, self._namespace(), _test_rank)
+            if fast is not None:
+                return fast
         if isinstance(e, ast.Number):
             x = e.value
             return lambda env, view: x

@@ -17,7 +17,7 @@ from vgp.rules import ast
 from vgp.rules.ast import GoalKind
 
 if TYPE_CHECKING:
-    from vgp.rules.evaluate import Evaluator, Gen, Test
+    from vgp.rules.evaluate import Evaluator, Gen, Test, Val
 
 Ranker = Callable[[ast.Formula, set[str]], "tuple[int, ...] | None"]
 
@@ -165,6 +165,37 @@ def compile_test(ev: Evaluator, f: ast.Formula, namespace: dict[str, Any],
         em.lines.insert(1, "    state = view.state")
     em.emit(f"return {expr}")
     return _define(em, namespace, "test")  # type: ignore[no-any-return]
+
+
+def compile_val(ev: Evaluator, e: ast.Expr, namespace: dict[str, Any],
+                test_rank: Callable[[ast.Formula], int]) -> Val | None:
+    """``e`` (every variable bound) as one generated expression when it is made of numbers,
+    function values and ``if``s on inline tests (a board distance: ``(if (= ?x ?y) 0
+    (dist ?x ?y))``); None otherwise (arithmetic and aggregates keep their closures)."""
+    em = _Emitter(ev, frozenset(e.fv), test_rank)
+    em.lines.append("def val(env, view):")
+    expr = _value(em, e)
+    if expr is None:
+        return None
+    if em.uses_state:
+        em.lines.insert(1, "    state = view.state")
+    em.emit(f"return {expr}")
+    return _define(em, namespace, "val")  # type: ignore[no-any-return]
+
+
+def _value(em: _Emitter, e: ast.Expr) -> str | None:
+    if isinstance(e, ast.Number):
+        return repr(e.value)
+    if isinstance(e, ast.Func):
+        key = "(" + ", ".join(em.term(t) for t in e.args) + ",)"
+        return f"fval(({e.name!r}, {key}))"
+    if isinstance(e, ast.IfExpr):
+        cond = em.test(e.cond) if e.cond.fv <= frozenset(em.entry) else None
+        then, other = _value(em, e.then), _value(em, e.other)
+        if cond is None or then is None or other is None:
+            return None
+        return f"({then} if {cond} else {other})"
+    return None
 
 
 def _define(em: _Emitter, namespace: dict[str, Any], name: str) -> Any:
