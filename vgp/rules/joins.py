@@ -156,15 +156,8 @@ def compile_test(ev: Evaluator, f: ast.Formula, namespace: dict[str, Any],
                  test_rank: Callable[[ast.Formula], int]) -> Test | None:
     """``f`` (every variable bound) as one generated expression; None when no part of it
     has an inline form (an ``exists``, a comparison: the closure is as good)."""
-    em = _Emitter(ev, frozenset(f.fv), test_rank)
-    em.lines.append("def test(env, view):")
-    expr = em.test(f)
-    if expr is None:
-        return None
-    if em.uses_state:
-        em.lines.insert(1, "    state = view.state")
-    em.emit(f"return {expr}")
-    return _define(em, namespace, "test")  # type: ignore[no-any-return]
+    return _expression(ev, f.fv, namespace, test_rank, "test",  # type: ignore[no-any-return]
+                       lambda em: em.test(f))
 
 
 def compile_val(ev: Evaluator, e: ast.Expr, namespace: dict[str, Any],
@@ -172,15 +165,23 @@ def compile_val(ev: Evaluator, e: ast.Expr, namespace: dict[str, Any],
     """``e`` (every variable bound) as one generated expression when it is made of numbers,
     function values and ``if``s on inline tests (a board distance: ``(if (= ?x ?y) 0
     (dist ?x ?y))``); None otherwise (arithmetic and aggregates keep their closures)."""
-    em = _Emitter(ev, frozenset(e.fv), test_rank)
-    em.lines.append("def val(env, view):")
-    expr = _value(em, e)
+    return _expression(ev, e.fv, namespace, test_rank, "val",  # type: ignore[no-any-return]
+                       lambda em: _value(em, e))
+
+
+def _expression(ev: Evaluator, fv: frozenset[str], namespace: dict[str, Any],
+                test_rank: Callable[[ast.Formula], int], name: str,
+                build: Callable[[_Emitter], str | None]) -> Any:
+    """A function ``name(env, view)`` returning the expression ``build`` writes, or None."""
+    em = _Emitter(ev, fv, test_rank)
+    em.lines.append(f"def {name}(env, view):")
+    expr = build(em)
     if expr is None:
         return None
     if em.uses_state:
         em.lines.insert(1, "    state = view.state")
     em.emit(f"return {expr}")
-    return _define(em, namespace, "val")  # type: ignore[no-any-return]
+    return _define(em, namespace, name)
 
 
 def _value(em: _Emitter, e: ast.Expr) -> str | None:
