@@ -1,11 +1,14 @@
-"""Conjunctions compiled to Python source: one generator of nested loops per join.
+"""Rule formulas compiled to Python source: a join becomes one generator of nested loops, a
+test or a value one expression.
 
 The closure form of a join (:meth:`vgp.rules.evaluate.Evaluator._join`) chains one generator
 per conjunct and copies the bindings into a new dictionary at every level; on an 8x8 board a
-rule-guided plan spends a third of its time there. Here the same join order becomes one
+rule-guided plan spent a third of its time there. Here the same join order becomes one
 function whose variables are locals, whose tests are inline expressions, and which builds a
 dictionary only for each solution it yields. Conjunctions that bind a variable by anything but
-an atom (an ``or``, an ``exists``, enumeration over a type) stay in closure form.
+an atom (an ``or``, an ``exists``, enumeration over a type) stay in closure form, as do parts
+of tests and values with no inline form (comparisons, quantifiers, arithmetic, aggregates):
+those are called as closures from the generated code.
 """
 
 from __future__ import annotations
@@ -211,7 +214,7 @@ def compile_join(ev: Evaluator, f: ast.And, bound: frozenset[str], namespace: di
     conjunct binds variables other than by an atom. ``namespace`` holds what the code reads:
     ``statics``, ``statics_facts``, ``fid``, ``goals``, ``goal_facts``, ``true_in``,
     ``state_facts``, ``pending_facts``."""
-    em = _Emitter(ev, bound)
+    em = _Emitter(ev, bound, test_rank)
     em.lines.append("def join(env, view):")
     remaining = list(f.args)
     b = set(bound)
