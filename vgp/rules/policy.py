@@ -62,7 +62,7 @@ class Decision:
     fired: tuple[Fired, ...]
 
 
-@dataclass
+@dataclass(slots=True)
 class Candidate:
     """A candidate as rules see it: the engine's item and what a pattern matches."""
 
@@ -397,6 +397,7 @@ class RulePolicy:
         self._action_cands: list[Candidate | None] = []
         self._lists: dict[tuple[int, ...], list[Candidate]] = {}
         self._indexes: dict[tuple[str, int], CandidateIndex] = {}
+        self._seen: set[tuple[str, int]] = set()  # lists a select has met once
         self._listed: list[Candidate] | None = None  # this decision's list, if a cached one
 
     # ------------------------------------------------------------ Policy protocol
@@ -612,13 +613,18 @@ class RulePolicy:
             c = self._action_cands[i] = Candidate(i, a.name, a.args, True, Choice.BINDINGS)
         return c
 
-    def _index(self, prog: Program, cands: list[Candidate]) -> CandidateIndex:
-        """``prog``'s index of a cached candidate list (kept alive by ``_lists``)."""
+    def _index(self, prog: Program, cands: list[Candidate]) -> CandidateIndex | None:
+        """``prog``'s index of a cached candidate list (kept alive by ``_lists``), from the
+        list's second use on: a list met once is scanned, not indexed."""
         key = (prog.rule.name, id(cands))
         got = self._indexes.get(key)
-        if got is None:
+        if got is not None:
+            return got
+        if key in self._seen:
             got = self._indexes[key] = prog.index(cands)
-        return got
+            return got
+        self._seen.add(key)
+        return None
 
     def _cands(self, gt: GroundTask) -> dict[int, Candidate]:
         """Candidates by goal or action id, kept while the ids mean the same (one grounding,
@@ -629,6 +635,7 @@ class RulePolicy:
             self._action_cands = [None] * len(gt.actions)
             self._lists = {}
             self._indexes = {}
+            self._seen = set()
             self._cand_key = (gt.facts, gt.actions)
         return self._cand_cache
 
