@@ -19,7 +19,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from statistics import mean
+from statistics import mean, median
 
 import numpy as np
 
@@ -169,8 +169,9 @@ def cmd_large(args: argparse.Namespace) -> None:
           f"{'off' if args.no_fd else f'{args.fd_limit} s'}; {load_note()}")
     print(f"{'blk':>3} {'let':>3} {'seed':>4} {'LB':>6} {'greedy':>6} {'first':>6} "
           f"{'vgp':>6} {'fd':>6} {'vgp/gr':>6} {'vgp/LB':>6} {'gr/LB':>6} {'fd/LB':>6} "
-          f"{'1st s':>5} {'time':>5}")
+          f"{'1st s':>5} {'gr 1st':>6} {'time':>5}")
     rows: list[tuple[float, float, float, float | None]] = []
+    firsts: list[float] = []
     for blocks, letters, seed in LARGE[:args.instances]:
         sc = generate(8, 8, blocks, letters, seed)
         lb = lower_bound(sc)
@@ -188,8 +189,11 @@ def cmd_large(args: argparse.Namespace) -> None:
               f"{out.extra['first_cost']:>6} {out.cost:>6} {fd_cost or '-':>6} "
               f"{rows[-1][0]:>6.3f} {rows[-1][1]:>6.3f} {rows[-1][2]:>6.3f} "
               f"{'-' if rows[-1][3] is None else f'{rows[-1][3]:.3f}':>6} "
-              f"{first.time_s:>5.3f} {out.time_s:>5.2f}")
+              f"{out.extra['first_plan_s']:>5.3f} {first.time_s:>6.3f} {out.time_s:>5.2f}")
+        firsts.append(out.extra["first_plan_s"])
     fds = [r[3] for r in rows if r[3] is not None]
+    print(f"first plan of the anytime run ('1st s'; 'gr 1st': the ground first plan without "
+          f"--anytime): median {median(firsts):.3f} s, max {max(firsts):.3f} s")
     print(f"mean over {len(rows)}: vgp/greedy {mean(r[0] for r in rows):.4f}  vgp/LB "
           f"{mean(r[1] for r in rows):.4f}  greedy/LB {mean(r[2] for r in rows):.4f}  "
           f"fd/LB {mean(fds) if fds else float('nan'):.4f}; {load_note()}")

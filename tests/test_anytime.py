@@ -309,3 +309,41 @@ def test_bindings_probes_reach_the_optimum_where_min_max_misses_it(name: str, op
     plain = next(probes(gt, first, policy, float("inf"), choices=False,
                         bound=plan_cost(gt, first)), None)
     assert plain is None
+
+
+def test_anytime_has_a_first_plan_before_grounding(
+    rules: RuleSet, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Against the clock, the lifted descent gives a first plan before the grounding; when
+    grounding does not finish in time that plan is the answer (without --anytime: none)."""
+    from vgp.gps import engine
+
+    p, _ = board(7, 18, 5, 41)
+    task = p.task
+    out = plan(task, "dfs", 5.0, policy=RulePolicy(rules), anytime=True)
+    assert out.status is Status.SOLVED and out.first_time_s is not None
+    assert out.first_time_s < out.time_s and out.cost is not None
+    assert out.first_cost is not None and out.cost <= out.first_cost
+
+    def no_time(*args: object, **kwargs: object) -> GroundTask:
+        raise TimeoutError("grounding")
+
+    monkeypatch.setattr(engine, "ground", no_time)
+    early = plan(task, "dfs", 5.0, policy=RulePolicy(rules), anytime=True)
+    assert early.status is Status.SOLVED and early.plan
+    assert validate(p.validation_problem(early.plan), early.plan).valid
+    assert plan(task, "dfs", 5.0, policy=RulePolicy(rules)).status is Status.LIMIT
+
+
+def test_a_rewrite_budget_keeps_the_clock_out_of_the_first_plan(
+    rules: RuleSet, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from vgp.gps import engine
+
+    def clocked(*args: object) -> None:
+        raise AssertionError("a clock-bounded first plan under a rewrite budget")
+
+    monkeypatch.setattr(engine, "_lifted_first", clocked)
+    out = plan(board(6, 12, 4, 5)[0].task, "dfs", 5.0, policy=RulePolicy(rules), anytime=True,
+               anytime_budget=50)
+    assert out.status is Status.SOLVED

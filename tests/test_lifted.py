@@ -144,3 +144,19 @@ def test_commit_mode_keeps_to_its_goal_and_replays(rules: RuleSet) -> None:
     # Committed, the occupant of a goal cell is set down near it rather than re-planned for.
     assert commit.plan != fresh.plan
     assert commit.decisions["goal"] < fresh.decisions["goal"]
+
+
+def test_the_time_limit_holds_inside_a_descent() -> None:
+    """A port whose rules send the lifted descent enumerating: it stops at the limit (it
+    used to check the clock between descents only, and ran for minutes)."""
+    import time
+
+    from vgp.model.port import generate_port
+    from vgp.solve import domain_file
+
+    port = domain_file("port")
+    task = task_from_data(port, generate_port(2, large=2).problem())
+    start = time.monotonic()
+    got = plan_lifted(task, load_rules(port.with_suffix(".rules"), port), time_limit=0.5)
+    assert got.status in ("timeout", "unsolvable")
+    assert time.monotonic() - start < 3.0

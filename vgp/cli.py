@@ -179,7 +179,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seconds (default 60)")
     s.add_argument("--anytime", action="store_true",
                    help="gps: keep improving the first plan until the time limit (local "
-                   "search on the plan, probes at the rules' 2nd/3rd choices, weighted A*)")
+                   "search on the plan, probes at the rules' 2nd/3rd choices, weighted A*); "
+                   "with rules, a first plan comes from the lifted descent before grounding "
+                   "(first_plan_s in --json)")
     s.add_argument("--anytime-budget", type=_positive_int, metavar="N",
                    help="gps: --anytime that stops after N plan rewrites (no weighted A*), so "
                    "the plan does not depend on the machine's load when the time limit "

@@ -195,6 +195,8 @@ def _plan_gps(
                              "decisions": res.decisions}
     if res.status is Status.SOLVED:
         extra["first_cost"] = res.first_cost
+        if res.first_time_s is not None:
+            extra["first_plan_s"] = round(res.first_time_s, 4)
         return Outcome("solved", "gps", res.plan, res.cost, False, res.time_s, res.nodes,
                        extra=extra)
     message = ("search space exhausted: no plan exists" if res.status is Status.UNSOLVABLE

@@ -12,6 +12,7 @@ from vgp.gps.search import Limits, SearchResult, Status, dfs, gbfs, plan_of
 from vgp.gps.task import Task
 
 STRATEGIES = {"gbfs": gbfs, "dfs": dfs}
+LIFTED_FIRST_S = 0.25  # the most an anytime run gives the lifted descent for a first plan
 
 
 def plan(
@@ -31,9 +32,18 @@ def plan(
     """
     start = time.monotonic()
     deadline = start + time_limit if time_limit is not None else None
+    # Anytime against the clock: a plan as early as possible, the ground search after it
+    # (with a rewrite budget the plan must not depend on the load: no clock-bounded step).
+    early = None
+    if (anytime and anytime_budget is None and grounded is None and strategy == "dfs"
+            and time_limit is not None):
+        early = _lifted_first(task, policy, start, time_limit)
     try:
         gt = grounded if grounded is not None else ground(task, deadline=deadline)
     except TimeoutError:
+        if early is not None:
+            early.time_s = time.monotonic() - start
+            return early
         return SearchResult(Status.LIMIT, time_s=time.monotonic() - start)
     remaining = None if deadline is None else max(0.0, deadline - time.monotonic())
     limits = Limits(time_s=remaining, nodes=node_limit)
@@ -41,8 +51,16 @@ def plan(
         res = dfs(gt, policy, limits, use_estimate=getattr(policy, "needs_estimate", True))
     else:
         res = STRATEGIES[strategy](gt, policy, limits)
+    if early is not None:  # the better of the two first plans is improved
+        ids = {(a.name, a.args): i for i, a in enumerate(gt.actions)}
+        early_steps = [ids[(a.name, a.args)] for a in early.plan]
+        early_cost = plan_of(gt, early_steps)[1]
+        if res.status is not Status.SOLVED or early_cost < (res.cost or 0):
+            res.status, res.steps, res.cost = Status.SOLVED, early_steps, early_cost
     if res.status is Status.SOLVED:
-        res.first_cost = res.cost
+        res.first_cost = early.cost if early is not None else res.cost
+        res.first_time_s = early.first_time_s if early is not None else (
+            time.monotonic() - start)
         if improve:
             res.steps = shortcut(gt, res.steps, deadline)
         if anytime and deadline is not None:
@@ -59,4 +77,24 @@ def plan(
             res.decisions["anytime-probes"] = better.probes
         res.plan, res.cost = plan_of(gt, res.steps)
     res.time_s = time.monotonic() - start
+    return res
+
+
+def _lifted_first(task: Task, policy: Policy | None, start: float, time_limit: float
+                  ) -> SearchResult | None:
+    """A first plan before grounding, by the lifted descent under the policy's rules (no
+    grounding: on 8x8 boards about twice as fast), given a tenth of the time limit and at
+    most a quarter second; None where the rules or the descent do not give one (the port's
+    rules need the search: there it gives up within milliseconds, or at that bound)."""
+    rules = getattr(policy, "rules", None)
+    if rules is None:
+        return None
+    from vgp.gps.lifted import plan_lifted  # the engine's fast path only: loaded on use
+
+    got = plan_lifted(task, rules, time_limit=min(time_limit / 10, LIFTED_FIRST_S))
+    if got.status != "solved" or not got.valid:
+        return None
+    res = SearchResult(Status.SOLVED, plan=got.plan, cost=got.cost, nodes=got.steps,
+                       generated=got.steps, first_cost=got.cost)
+    res.first_time_s = time.monotonic() - start
     return res

@@ -162,6 +162,10 @@ class LiftedResult:
     firings: dict[str, int] = field(default_factory=dict)
 
 
+class _OutOfTime(Exception):
+    """The time limit passed inside a descent (one descent may enumerate for long)."""
+
+
 class LiftedPlanner:
     """Plans one task by lifted means-ends descent under a rule set."""
 
@@ -196,6 +200,7 @@ class LiftedPlanner:
         self._conj_cache: dict[tuple[int, ...], tuple[ast.And, tuple[ast.Formula, ...]]] = {}
         self._typed: dict[str | None, frozenset[str]] = {}
         self._neg_cache: dict[int, tuple[ast.Formula, ast.Formula]] = {}
+        self.deadline: float | None = None
         self.state = LiftedState(task.init)
         self._goal_pos = frozenset(task.goal)
         self._goal_neg = frozenset(task.goal_neg)
@@ -211,42 +216,13 @@ class LiftedPlanner:
     def solve(self, time_limit: float | None = None, max_steps: int | None = None,
               commit: bool = False) -> LiftedResult:
         start = time.monotonic()
-        deadline = None if time_limit is None else start + time_limit
+        self.deadline = None if time_limit is None else start + time_limit
         plan: list[tuple[Operator, Env]] = []
         limit = max_steps if max_steps is not None else 50 * (len(self._goals) + 10)
-        status, message = "solved", ""
-        top: GoalAtom | None = None
-        while True:
-            if deadline is not None and time.monotonic() > deadline:
-                status, message = "timeout", "gave up at the time limit"
-                break
-            if len(plan) >= limit:
-                status, message = "timeout", f"gave up after {limit} actions"
-                break
-            if top is not None and self._holds_goal(top):
-                top = None
-            visited: set[GoalAtom] = set()
-            leaf: tuple[Operator, Env] | None = None
-            if top is not None:  # commit: keep descending for the same top-level goal
-                visited.add(top)
-                leaf = self._achieve(top, (), visited)
-            if leaf is None:
-                top = None
-                if all(self._holds_goal(g) for g in self._goals):
-                    break
-                for g in self._decide_goals(self._top_groups(), None, ()):
-                    if g in visited:
-                        continue
-                    visited.add(g)
-                    leaf = self._achieve(g, (), visited)
-                    if leaf is not None:
-                        top = g if commit else None
-                        break
-            if leaf is None:
-                status, message = "unsolvable", "no applicable action reached by the descent"
-                break
-            self._apply(*leaf)
-            plan.append(leaf)
+        try:
+            status, message = self._descend(plan, limit, commit)
+        except _OutOfTime:
+            status, message = "timeout", "gave up at the time limit"
         actions = [Action(op.name, tuple(b[v] for v in op.variables)) for op, b in plan]
         res = LiftedResult(status, actions if status == "solved" else [], None,
                            time.monotonic() - start, len(plan), message=message,
@@ -258,6 +234,40 @@ class LiftedPlanner:
                 res.status, res.message = "error", f"replay: {why}"
         res.time_s = time.monotonic() - start
         return res
+
+    def _descend(self, plan: list[tuple[Operator, Env]], limit: int, commit: bool
+                 ) -> tuple[str, str]:
+        """Descents until the goals hold, appending each one's action to ``plan``."""
+        deadline = self.deadline
+        top: GoalAtom | None = None
+        while True:
+            if deadline is not None and time.monotonic() > deadline:
+                return "timeout", "gave up at the time limit"
+            if len(plan) >= limit:
+                return "timeout", f"gave up after {limit} actions"
+            if top is not None and self._holds_goal(top):
+                top = None
+            visited: set[GoalAtom] = set()
+            leaf: tuple[Operator, Env] | None = None
+            if top is not None:  # commit: keep descending for the same top-level goal
+                visited.add(top)
+                leaf = self._achieve(top, (), visited)
+            if leaf is None:
+                top = None
+                if all(self._holds_goal(g) for g in self._goals):
+                    return "solved", ""
+                for g in self._decide_goals(self._top_groups(), None, ()):
+                    if g in visited:
+                        continue
+                    visited.add(g)
+                    leaf = self._achieve(g, (), visited)
+                    if leaf is not None:
+                        top = g if commit else None
+                        break
+            if leaf is None:
+                return "unsolvable", "no applicable action reached by the descent"
+            self._apply(*leaf)
+            plan.append(leaf)
 
     def _holds_goal(self, g: GoalAtom) -> bool:
         return (g[0] in self.state) == g[1]
@@ -456,6 +466,8 @@ class LiftedPlanner:
 
     def _count(self, what: str) -> None:
         self.counts[what] = self.counts.get(what, 0) + 1
+        if self.deadline is not None and time.monotonic() > self.deadline:
+            raise _OutOfTime
 
     # ------------------------------------------------------------ rules on a group
 
@@ -844,7 +856,10 @@ class LiftedPlanner:
             yield env
             return
         v, rest = missing[0], missing[1:]
+        deadline = self.deadline
         for o in self.task.objects_of(self.var_types.get(v)):
+            if deadline is not None and time.monotonic() > deadline:
+                raise _OutOfTime
             yield from self._complete({**env, v: o}, rest)
 
     def _objects(self, type_name: str | None) -> frozenset[str]:

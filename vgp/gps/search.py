@@ -48,6 +48,7 @@ class SearchResult:
     time_s: float = 0.0
     decisions: dict[str, int] = field(default_factory=dict)
     first_cost: int | None = None  # cost of the first plan, before improvement
+    first_time_s: float | None = None  # when the first plan was there (from the call's start)
 
 
 @dataclass(frozen=True)
