@@ -730,9 +730,19 @@ class LiftedPlanner:
         fn = self._compiled_for(f, bound)[1]
         is_test = f.fv <= bound
         probe_env = dict(e)
+        # Necessary for ``o`` to qualify: it stands at its place in each state atom and
+        # pending goal of ``f`` that mentions it; most probes fail, and this is one lookup.
+        needs = [(self.state, c.pred, c.args.index(y)) for c in f.args
+                 if isinstance(c, ast.Atom) and not c.static and y in c.args]
+        needs += [(self.ev.pending[c.positive], c.pred, c.args.index(y)) for c in f.args
+                  if isinstance(c, ast.GoalRef) and c.kind is ast.GoalKind.PENDING
+                  and y in c.args]
 
         def consider(o: str, v: float) -> None:
             nonlocal best
+            for src, pred, pos in needs:
+                if not src.lookup(pred, pos, o):
+                    return
             probe_env[y] = o
             ok = fn(probe_env, view) if is_test else next(iter(fn(probe_env, view)),
                                                           None) is not None
@@ -761,13 +771,28 @@ class LiftedPlanner:
                     if few is not None:
                         self.counts["nearest-probes"] = self.counts.get(
                             "nearest-probes", 0) + probes
-                        return self._best_of(f, e, expr, y, few, view, checked=True)
+                        return self._nearest_of(e, fname, x, y, self_value, few)
                     budget *= 4  # many qualify: keep looking outward
         else:
             if not own_done and self_value is not None:
                 consider(x, self_value)
         self.counts["nearest-probes"] = self.counts.get("nearest-probes", 0) + probes
         return None if best is None else (best, ties)
+
+    def _nearest_of(self, e: Env, fname: str, x: str, y: str, self_value: float | None,
+                    values: list[str]) -> tuple[float, list[Env]] | None:
+        """The least ``_nearest_form`` value over ``values`` of ``y``, read off the function
+        directly (the expression's own evaluation, without an environment per value)."""
+        functions = self.functions
+        scored: list[tuple[float | None, str]] = []
+        for o in values:
+            if o == x and self_value is not None:
+                scored.append((self_value, o))
+            else:
+                v = functions.get((fname, (x, o)))
+                scored.append((None if v is None else float(v), o))
+        got = _least((v, {y: o}) for v, o in scored)
+        return None if got is None else (got[0], [{**e, **b} for b in got[1]])
 
     def _few_values(self, f: ast.And, e: Env, y: str, limit: int, view: View
                     ) -> list[str] | None:
