@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -320,10 +321,20 @@ def test_anytime_has_a_first_plan_before_grounding(
 
     p, _ = board(7, 18, 5, 41)
     task = p.task
+    early: list[Any] = []
+    lifted_first = engine._lifted_first
+
+    def spy(*args: Any) -> Any:
+        early.append(lifted_first(*args))
+        return early[-1]
+
+    monkeypatch.setattr(engine, "_lifted_first", spy)
     out = plan(task, "dfs", 5.0, policy=RulePolicy(rules), anytime=True)
     assert out.status is Status.SOLVED and out.first_time_s is not None
-    assert out.first_time_s < out.time_s and out.cost is not None
-    assert out.first_cost is not None and out.cost <= out.first_cost
+    assert len(early) == 1 and early[0] is not None  # the lifted descent gave the first plan
+    assert out.first_time_s == early[0].first_time_s < out.time_s
+    assert out.cost is not None and out.first_cost == early[0].cost
+    assert out.cost <= out.first_cost
 
     def no_time(*args: object, **kwargs: object) -> GroundTask:
         raise TimeoutError("grounding")

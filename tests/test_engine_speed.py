@@ -325,3 +325,17 @@ def test_shared_keys_decide_as_per_candidate_keys(
     monkeypatch.setattr(Program, "__init__", no_sharing)
     slow = _traced_plan(domain, data)
     assert fast == slow
+
+
+def test_grounding_in_chunks_is_the_same_grounding(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Actions are built a column per pattern, in chunks: any chunk size numbers the facts
+    and lists the actions alike (ties in the search follow those numbers)."""
+    import importlib
+
+    ground_mod = importlib.import_module("vgp.gps.ground")  # the module, not the function
+    task = task_from_data(MIXED, generate(4, 4, 6, 3, 2).problem())
+    whole = ground(task)
+    monkeypatch.setattr(ground_mod, "_CHUNK", 7)
+    chunked = ground(task)
+    assert chunked.facts == whole.facts and chunked.actions == whole.actions
+    assert len(whole.actions) > 7 * 3

@@ -339,6 +339,9 @@ class Planner:
         # A grounding lives for many plans: out of the cyclic collector's sight, a full
         # collection in the middle of a replan scans what is new, not every ground action
         # (8x8 boards: 150-220 ms pauses otherwise). Reference counting still frees it.
+        # Collected first, so that no garbage cycle of the moment is frozen for good (once
+        # per grounding; what an earlier freeze froze is not scanned again).
+        gc.collect()
         gc.freeze()
         del entries[:-self.cache_size]
         self._cache[key] = entries

@@ -26,7 +26,7 @@ MIXED = HERE.parent.parent / "domains/mixed_pieces.pddl"
 STATE = ("(at box kitchen) (at ball hall) (door kitchen hall) (door hall yard) (lit kitchen) "
          "(heavy box)")
 GOALS = "(at box yard) (clean hall) (not (lit yard))"
-SIZES = {"(size kitchen)": 10, "(size hall)": 20}  # yard has no size: undefined
+SIZES = {"(size kitchen)": 10, "(size hall)": 20, "(scale)": 3}  # yard's size: undefined
 
 
 def rule_file(tmp_path: Path, body: str, domain: str = "toy") -> Path:
@@ -153,6 +153,9 @@ FORMULAS = [
     ("(= (/ (size ?r) 0) 1)", False),  # division by zero: undefined
     ("(= (/ (size hall) (size ?r)) 2)", True),
     ("(= (if (lit hall) 1 2) 2)", True),
+    ("(= (scale) 3)", True),  # a function of no argument
+    ("(> (if (lit ?r) 1e999 0) 5)", True),  # an infinite constant
+    ("(< (if (lit hall) 0 (if (= ?r hall) (size yard) (size ?r))) 11)", True),
     ("(and (= (+ 1 2 3) (* 2 3)) (= (- 5) -5) (>= 2 2) (<= 1 2) (> 3 2) (!= 1 2))", True),
     ("(exists (?i - item) (goal (at ?i yard)))", True),
     ("(exists (?i - item) (goal (at ?i hall)))", False),
@@ -359,3 +362,51 @@ def test_joins_follow_facts_not_objects_on_a_200x200_board() -> None:
     elapsed = time.monotonic() - start
     assert kept == [len(facts)]  # (on a c-0-1): block a at c-0-0 under the arm, one cell off
     assert elapsed < 3.0, elapsed
+
+
+def test_a_shared_key_prefix_does_not_hide_defined_keys(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Keys shared by a candidate group are evaluated once, but where every binding with the
+    group's best prefix leaves a later key undefined, the other bindings still count: the
+    outcome is the per-candidate evaluation's."""
+    from vgp.rules import policy as policy_mod
+
+    f = goal_rules(tmp_path, "(at ?i ?r) :if (door ?r ?x) :select (min (size ?x) (if (and "
+                             "(= ?x hall) (heavy ?i)) (size yard) (if (heavy ?i) 1 2)))")
+    state = ("(door kitchen hall) (door kitchen kitchen) (door hall kitchen) (heavy box) "
+             "(at box yard) (at ball yard)")
+
+    def kept() -> list[str]:
+        return check_rules(f, TOY, "goal", state=state,
+                           functions={"(size kitchen)": 20, "(size hall)": 10},
+                           candidates=["(at box kitchen)", "(at ball hall)"]).kept
+
+    shared = kept()
+    init = policy_mod.Program.__init__
+
+    def per_candidate(self: policy_mod.Program, *args: object) -> None:
+        init(self, *args)  # type: ignore[arg-type]
+        self.shared = 0
+
+    monkeypatch.setattr(policy_mod.Program, "__init__", per_candidate)
+    assert shared == kept() == ["(at box kitchen)"]
+
+
+@pytest.mark.parametrize("joins", ["source", "closures"])
+def test_empty_conjunction_and_disjunction(joins: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The loader folds (and)/(or) into true/false; the engines build empty ones themselves
+    (the lifted planner's conjunction of no constraints)."""
+    from vgp.gps import ground
+    from vgp.model.mixed_pieces import generate
+    from vgp.rules.ast import And, Or
+    from vgp.rules.evaluate import Evaluator, View
+    from vgp.solve import task_from_data
+
+    monkeypatch.setattr(evaluate, "SOURCE_JOINS", joins == "source")
+    gt = ground(task_from_data(MIXED, generate(2, 2, 2, 2, 0).problem()))
+    ev = Evaluator(gt, {})
+    view = View(gt.init)
+    assert ev.test(And((), frozenset()), frozenset())({}, view) is True
+    assert ev.test(Or((), frozenset()), frozenset())({}, view) is False
+    assert list(ev.gen(And((), frozenset()), frozenset())({}, view)) == [{}]

@@ -6,7 +6,7 @@
   (:constants hall yard - room)
   (:predicates (at ?i - item ?r - room) (door ?a ?b - room) (lit ?r - room)
                (clean ?r - room) (heavy ?i - item))
-  (:functions (size ?r - room) - number (total-cost) - number)
+  (:functions (size ?r - room) - number (scale) - number (total-cost) - number)
   (:action carry
     :parameters (?i - item ?a ?b - room)
     :precondition (and (at ?i ?a) (door ?a ?b) (lit ?b))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 
+from vgp.errors import PlanningError
 from vgp.gps.anytime import improve as anytime_improve
 from vgp.gps.ground import GroundTask, ground
 from vgp.gps.improve import shortcut
@@ -40,10 +41,12 @@ def plan(
         early = _lifted_first(task, policy, start, time_limit)
     try:
         gt = grounded if grounded is not None else ground(task, deadline=deadline)
-    except TimeoutError:
+    except (TimeoutError, PlanningError) as e:  # out of time, or too large to ground
         if early is not None:
             early.time_s = time.monotonic() - start
             return early
+        if isinstance(e, PlanningError):
+            raise
         return SearchResult(Status.LIMIT, time_s=time.monotonic() - start)
     remaining = None if deadline is None else max(0.0, deadline - time.monotonic())
     limits = Limits(time_s=remaining, nodes=node_limit)
@@ -53,10 +56,13 @@ def plan(
         res = STRATEGIES[strategy](gt, policy, limits)
     if early is not None:  # the better of the two first plans is improved
         ids = {(a.name, a.args): i for i, a in enumerate(gt.actions)}
-        early_steps = [ids[(a.name, a.args)] for a in early.plan]
-        early_cost = plan_of(gt, early_steps)[1]
-        if res.status is not Status.SOLVED or early_cost < (res.cost or 0):
-            res.status, res.steps, res.cost = Status.SOLVED, early_steps, early_cost
+        found = [ids.get((a.name, a.args)) for a in early.plan]
+        early_steps = [i for i in found if i is not None]
+        # (every action of a valid plan is reachable, so grounded; checked all the same)
+        if len(early_steps) == len(found):
+            early_cost = plan_of(gt, early_steps)[1]
+            if res.status is not Status.SOLVED or early_cost < (res.cost or 0):
+                res.status, res.steps, res.cost = Status.SOLVED, early_steps, early_cost
     if res.status is Status.SOLVED:
         res.first_cost = early.cost if early is not None else res.cost
         res.first_time_s = early.first_time_s if early is not None else (

@@ -249,6 +249,9 @@ def _order(pres: tuple[Pattern, ...], statics: frozenset[str]) -> list[Pattern]:
     return out
 
 
+_CHUNK = 20_000  # actions built at a time, a column per pattern
+
+
 def ground(task: Task, max_actions: int = 2_000_000, deadline: float | None = None) -> GroundTask:
     """Ground ``task``; raise :class:`PlanningError` beyond ``max_actions`` ground actions."""
     with gc_paused():
@@ -342,20 +345,23 @@ def _ground(task: Task, max_actions: int, deadline: float | None) -> GroundTask:
     for name, args in grounded:
         by_op.setdefault(name, []).append(args)
     for name in sorted(by_op):  # actions in (name, arguments) order, as plans' ties expect
-        arg_list = sorted(by_op[name])
-        n = len(arg_list)
-        groups = [[[b(args) for args in arg_list] for b in pats] for pats in builders[name]]
-        # Fact ids in order of first use, action by action (pre, neg, add, delete): the
-        # numbering, and with it every tie the search breaks by id, as built one by one.
-        rows = zip(*(c for g in groups for c in g), strict=True)
-        for a in dict.fromkeys(a for row in rows for a in row):
-            fid(a)
         cost = cost_of[name]
-        columns = zip(arg_list, *(column_sets(g, n) for g in groups), strict=True)
-        for args, pre, neg, add, delete in columns:
-            if delete & add:
-                delete = delete - add
-            actions.append(GroundAction(name, args, pre, neg, add, delete, cost(args)))
+        ordered = sorted(by_op[name])
+        for at in range(0, len(ordered), _CHUNK):  # chunked: the atoms' memory stays bounded
+            arg_list = ordered[at:at + _CHUNK]
+            n = len(arg_list)
+            groups = [[[b(args) for args in arg_list] for b in pats]
+                      for pats in builders[name]]
+            # Fact ids in order of first use, action by action (pre, neg, add, delete): the
+            # numbering, and with it every tie the search breaks by id, as built one by one.
+            rows = zip(*(c for g in groups for c in g), strict=True)
+            for a in dict.fromkeys(a for row in rows for a in row):
+                fid(a)
+            columns = zip(arg_list, *(column_sets(g, n) for g in groups), strict=True)
+            for args, pre, neg, add, delete in columns:
+                if delete & add:
+                    delete = delete - add
+                actions.append(GroundAction(name, args, pre, neg, add, delete, cost(args)))
     init = frozenset(fid(a) for a in task.init if a[0] not in statics)
     # A false static goal keeps its own fact id: no action adds it, so it is unreachable.
     goal = frozenset(fid(g) for g in task.goal if g[0] not in statics or g not in task.init)

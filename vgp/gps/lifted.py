@@ -223,6 +223,8 @@ class LiftedPlanner:
             status, message = self._descend(plan, limit, commit)
         except _OutOfTime:
             status, message = "timeout", "gave up at the time limit"
+        finally:
+            self.deadline = None  # the limit is this call's
         actions = [Action(op.name, tuple(b[v] for v in op.variables)) for op, b in plan]
         res = LiftedResult(status, actions if status == "solved" else [], None,
                            time.monotonic() - start, len(plan), message=message,

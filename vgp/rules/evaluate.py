@@ -9,7 +9,8 @@ its type.
 
 Which variables are bound where is known before any state is seen (a rule's candidate and goal
 patterns bind theirs, its ``:if`` the rest), so each formula is compiled once, for the set of
-variables bound when it runs, into Python closures with its join order fixed. Indexes of a state
+variables bound when it runs, with its join order fixed: into generated Python source where
+:mod:`vgp.rules.joins` has an inline form, else into closures. Indexes of a state
 are built on first use and kept for the few most recent states: one decision asks many
 questions of the same state.
 """
@@ -33,7 +34,7 @@ Gen = Callable[[Env, "View"], Iterable[Env]]
 Val = Callable[[Env, "View"], "float | None"]
 Bound = frozenset[str]
 
-SOURCE_JOINS = True  # conjunctions as generated source (off: closures only; tests compare)
+SOURCE_JOINS = True  # joins, tests, values as generated source (off: closures only; tests compare)
 
 
 class _Facts:
@@ -338,8 +339,9 @@ class Evaluator:
             t = self.test(f, bound)
             return lambda env, view: (env,) if t(env, view) else ()
         if isinstance(f, ast.Atom | ast.GoalRef):
-            return self._join(ast.And((f,), f.fv), bound) if SOURCE_JOINS \
-                else self._atom_gen(f, bound)
+            fast = compile_join(self, ast.And((f,), f.fv), bound, self._namespace(),
+                                _test_rank, _gen_rank) if SOURCE_JOINS else None
+            return fast if fast is not None else self._atom_gen(f, bound)
         if isinstance(f, ast.And):
             return self._join(f, bound)
         if isinstance(f, ast.Or):

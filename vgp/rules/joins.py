@@ -13,6 +13,7 @@ those are called as closures from the generated code.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -189,12 +190,13 @@ def _expression(ev: Evaluator, fv: frozenset[str], namespace: dict[str, Any],
 
 def _value(em: _Emitter, e: ast.Expr) -> str | None:
     if isinstance(e, ast.Number):
-        return repr(e.value)
+        # A constant, not its repr: inf and nan have none that reads back.
+        return repr(e.value) if math.isfinite(e.value) else em.const(e.value)
     if isinstance(e, ast.Func):
-        key = "(" + ", ".join(em.term(t) for t in e.args) + ",)"
+        key = "(" + "".join(em.term(t) + ", " for t in e.args) + ")"
         return f"fval(({e.name!r}, {key}))"
     if isinstance(e, ast.IfExpr):
-        cond = em.test(e.cond) if e.cond.fv <= frozenset(em.entry) else None
+        cond = em.test(e.cond)
         then, other = _value(em, e.then), _value(em, e.other)
         if cond is None or then is None or other is None:
             return None
@@ -203,8 +205,14 @@ def _value(em: _Emitter, e: ast.Expr) -> str | None:
 
 
 def _define(em: _Emitter, namespace: dict[str, Any], name: str) -> Any:
+    """The generated function, or None (the caller keeps the closure form) should the
+    source not compile: a gap here must cost speed, never a rule file."""
     scope = {**namespace, **em.consts}
-    exec(compile("\n".join(em.lines), f"<rule {name}>", "exec"), scope)
+    try:
+        code = compile("\n".join(em.lines), f"<rule {name}>", "exec")
+    except SyntaxError:
+        return None
+    exec(code, scope)
     return scope.pop(name)  # popped: a function in its own globals would be a cycle
 
 

@@ -288,7 +288,10 @@ class Program:
             return prefix
         if cutoff is not None and prefix > cutoff[:n]:
             return WORSE
-        return self._best(_extended(env, self.cond_out, tied), view, cutoff, prefix, n)
+        got = self._best(_extended(env, self.cond_out, tied), view, cutoff, prefix, n)
+        if got is None:  # every best-prefix binding leaves a later key undefined: all count
+            return self._best(_extended(env, self.cond_out, sols), view, cutoff, (), 0)
+        return got
 
     def _group_best(self, env: Env, sols: list[tuple[str, ...]], view: View
                     ) -> tuple[Key | None, list[tuple[str, ...]]]:
@@ -568,7 +571,11 @@ class RulePolicy:
         if self._evaluator is not None and self._evaluator.rebind(gt):
             return self._progs
         # A replanner alternates goals (the scenario's, a repair's target): the rules stay
-        # compiled for the last few, the oldest is let go.
+        # compiled for the last few ground tasks of one grounding; another grounding's are
+        # let go (and their groundings with them).
+        for stale in [c for c in self._compiled if c[0].gt.facts is not gt.facts]:
+            self._compiled.remove(stale)
+            stale[0].close()
         found = next((c for c in self._compiled if c[0].rebind(gt)), None)
         if found is None:
             ev = Evaluator(gt, self.rules.var_types)
