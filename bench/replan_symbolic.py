@@ -90,7 +90,7 @@ def decision_times(args: argparse.Namespace, tmp: Path) -> bool:
         with PlanBase(tmp / f"8x8-{policy}.sqlite") as base:
             learner = Learner.fresh("mixed_pieces", args.seed, rule="wins")
             for e in range(args.boards):
-                ad = MixedAdapter(generate(8, 8, 30, 6, args.seed * 1000 + e))
+                ad = MixedAdapter(generate(8, 8, args.blocks, 6, args.seed * 1000 + e))
                 world = SymbolicWorld(ad, Schedule(ad.domain, (), 0.1, args.seed + e))
                 rp = Replanner(ad, policy, base, learner, episode=e, seed=args.seed)
                 r = run_episode(ad, world, rp)
@@ -104,7 +104,8 @@ def decision_times(args: argparse.Namespace, tmp: Path) -> bool:
         n = len(decide)
         p95 = decide[min(n - 1, int(0.95 * n))]
         within = sum(d <= 50.0 for d in decide)
-        print(f"\n== decision + new plan on 8x8 boards (30 blocks, 6 letters), policy {policy}, "
+        print(f"\n== decision + new plan on 8x8 boards ({args.blocks} blocks, 6 letters), "
+              f"policy {policy}, "
               f"{args.boards} boards, {n} decisions")
         print(f"wall per decision [ms]: median {statistics.median(decide):.1f}, p95 {p95:.1f}, "
               f"max {decide[-1]:.1f}; within 50 ms: {within}/{n} ({100 * within / n:.1f} %)")
@@ -125,6 +126,7 @@ def main() -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--scenarios", type=int, default=5)
     p.add_argument("--boards", type=int, default=10, help="8x8 boards for the timing")
+    p.add_argument("--blocks", type=int, default=30, help="blocks on those boards")
     p.add_argument("--domain", choices=("mixed", "port", "both"), default="both")
     p.add_argument("--timing-only", action="store_true", help="only the 8x8 decision times")
     args = p.parse_args()

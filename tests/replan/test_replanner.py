@@ -243,3 +243,22 @@ def test_improved_plan_is_handed_out_at_the_start(demo: MixedAdapter, base: Plan
     # A policy without the plan base plans afresh.
     assert "plan base" not in Replanner(demo, "replan", base).initial_plan(demo.initial()).message
 
+
+
+def test_the_learned_policy_keeps_to_its_decision_budget(demo: MixedAdapter) -> None:
+    """With no time left in the decision, the learned policy takes the new plan it has and
+    plans nothing further (said in the monitoring line); with time, it may plan more."""
+    from vgp.replan import command, replanner
+
+    assert command.DECISION_BUDGET_S == replanner.DECISION_BUDGET_S
+    expected = demo.initial()
+    rest = demo.plan(expected).plan
+    observed = demo.apply(expected, rest[0])  # one step that was not expected
+    dm = demo.dm(expected, observed)
+    learner = Learner.fresh(demo.domain, 0)
+    tight = Replanner(demo, "learned", None, learner, decision_budget_s=0.0)
+    d = tight.decide(observed, expected, rest, dm)
+    assert d.alternative == "replan" and "over the decision budget" in d.why
+    assert set(d.considered) == {"replan"}
+    free = Replanner(demo, "learned", None, learner, decision_budget_s=None)
+    assert "over the decision budget" not in free.decide(observed, expected, rest, dm).why

@@ -16,7 +16,19 @@ from typing import Any
 
 from vgp.errors import InputError
 
+DECISION_BUDGET_S = 0.05  # = vgp.replan.replanner.DECISION_BUDGET_S, not imported: kept light
+
 POLICY_CHOICES = ("replan", "repair", "paper", "learned", "oracle")
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not 0.0 <= value < float("inf"):
+        raise argparse.ArgumentTypeError(f"seconds, at least 0, not {value}")
+    return value
 
 
 def _probability(text: str) -> float:
@@ -38,6 +50,10 @@ def _common(p: argparse.ArgumentParser, db_help: str) -> None:
                    help="seconds per planner call (default 10)")
     p.add_argument("--time-weight", type=float, default=None, metavar="MM_PER_S",
                    help="planning time's weight in the total cost (default 200 mm/s)")
+    p.add_argument("--decision-budget", type=_seconds, default=DECISION_BUDGET_S, metavar="S",
+                   help="learned policy: plan a further alternative only while the decision "
+                   f"is expected to stay within S seconds (default {DECISION_BUDGET_S}; "
+                   "0: no cap)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -135,6 +151,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                                "crossing" if args.policy == "paper" else "wins")
         episode = learner.episodes
         replanner = Replanner(adapter, args.policy, base, learner, time_limit=args.time_limit,
+                              decision_budget_s=args.decision_budget or None,
                               time_weight=weight, episode=episode, seed=args.seed)
         out = sys.stderr
 
@@ -196,7 +213,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         policies=policies, scenarios=args.scenarios, time_limit=args.time_limit,
         time_weight=TIME_WEIGHT_MM_PER_S if args.time_weight is None else args.time_weight,
         rows=args.rows, cols=args.cols, blocks=args.blocks, labels=args.labels,
-        improve_s=args.improve)
+        improve_s=args.improve, decision_budget_s=args.decision_budget or None)
     factory = symbolic_world if args.symbolic else sim_world
     if not args.symbolic:
         try:  # fail before the first episode, cleanly

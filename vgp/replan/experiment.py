@@ -32,7 +32,7 @@ from vgp.replan.disturb import Schedule
 from vgp.replan.domain import Adapter, MixedAdapter, PortAdapter
 from vgp.replan.learning import ALTERNATIVES, TIME_WEIGHT_MM_PER_S, Learner
 from vgp.replan.loop import EpisodeReport, run_episode
-from vgp.replan.replanner import POLICIES, Replanner
+from vgp.replan.replanner import DECISION_BUDGET_S, POLICIES, Replanner
 from vgp.replan.symbolic import SymbolicWorld
 from vgp.replan.world import World
 
@@ -71,6 +71,7 @@ class Config:
     labels: int = 3
     port: dict[str, Any] = field(default_factory=dict)  # generate_port keywords
     improve_s: float = 1.0  # offline anytime improvement per scenario and plan-base policy
+    decision_budget_s: float | None = DECISION_BUDGET_S  # the learned policy's, per decision
 
 
 def scenario_for(domain: str, cfg: Config, index: int) -> Adapter:
@@ -194,6 +195,7 @@ def run_experiment(
                 learner = learners.get((policy, domain))
                 replanner = Replanner(adapter, policy, base, learner,
                                       time_limit=cfg.time_limit, time_weight=cfg.time_weight,
+                                      decision_budget_s=cfg.decision_budget_s,
                                       namespace=f"{policy}/", episode=e, seed=cfg.seed)
                 world = world_factory(adapter, schedule, e)
                 try:

@@ -47,6 +47,7 @@ if TYPE_CHECKING:
 POLICIES = ("replan", "repair", "paper", "learned", "oracle")
 EXPLORE = 0.1  # learned: chance of planning a repair above thr
 REPAIR_TIME_LIMIT_S = 2.0  # planner time for a repair or a bridge to a stored state
+DECISION_BUDGET_S = 0.05  # learned: no further alternative planned past this (issue 6's 50 ms)
 ALTERNATIVES = ("planbase", "repair", "replan")
 
 
@@ -93,6 +94,7 @@ class Replanner:
         learner: Learner | None = None, *, time_limit: float | None = 10.0,
         time_weight: float = TIME_WEIGHT_MM_PER_S, namespace: str = "",
         max_distance: float = 4.0, episode: int | None = None, seed: int = 0,
+        decision_budget_s: float | None = DECISION_BUDGET_S,
     ) -> None:
         if policy not in POLICIES:
             raise ValueError(f"unknown policy {policy!r} (known: {', '.join(POLICIES)})")
@@ -106,6 +108,10 @@ class Replanner:
         self.max_distance = max_distance
         self.episode = episode
         self.seed = seed
+        # The learned policy plans a further alternative only while the decision is expected
+        # to stay within this (elapsed + that alternative's last planning time); None: no cap.
+        self.decision_budget_s = decision_budget_s
+        self._last_plan_s: dict[str, float] = {}
         self.planning_s = 0.0  # every planner call, chosen or not
         self._decisions = 0
         self._computed: list[Candidate] | None = None  # alternatives the last decision planned
@@ -314,10 +320,13 @@ class Replanner:
         (:meth:`~vgp.replan.learning.Learner.worth_planning`): where planning takes
         milliseconds and plans differ by hundreds of millimetres it always is; where planning
         is slow, a good candidate in hand ends the search."""
+        start = time.monotonic()
         w = self.time_weight
         learner = self.learner
         thr = learner.thr if learner is not None else math.inf
         rng = random.Random(f"vgp-explore:{self.seed}:{self.episode}:{self._decisions}")
+        budget = self.decision_budget_s
+        late: list[str] = []
         explore = dm >= thr and rng.random() < EXPLORE
         cands: list[Candidate] = []
         skipped: list[str] = []
@@ -340,6 +349,10 @@ class Replanner:
             if cands and learner is not None and not learner.worth_planning(alt, dm, best()):
                 skipped.append(alt)
                 continue
+            if cands and budget is not None and (
+                    time.monotonic() - start + self._last_plan_s.get(alt, 0.0) > budget):
+                late.append(alt)
+                continue
             if alt == "replan":
                 c = self._replan(observed)
             elif alt == "planbase":
@@ -348,6 +361,7 @@ class Replanner:
                 c = self._repair(observed, expected, rest)
             if c is not None:
                 cands.append(c)
+                self._last_plan_s[alt] = c.planning_s
         if not cands and "replan" in skipped:
             c = self._replan(observed)
             cands += [c] if c is not None else []
@@ -358,6 +372,7 @@ class Replanner:
         rule = "<" if dm < thr else (">= (exploring)" if explore else ">=")
         text = ", ".join(f"{a} {v:.0f}" for a, v in costs.items())
         text += "".join(f", {a} not worth planning" for a in skipped)
+        text += "".join(f", {a} over the decision budget" for a in late)
         self._computed = cands
         return chosen, f"dm {dm:.2f} {rule} thr {thr:.2f} ({text})", costs
 
