@@ -410,3 +410,13 @@ def test_empty_conjunction_and_disjunction(joins: str, monkeypatch: pytest.Monke
     assert ev.test(And((), frozenset()), frozenset())({}, view) is True
     assert ev.test(Or((), frozenset()), frozenset())({}, view) is False
     assert list(ev.gen(And((), frozenset()), frozenset())({}, view)) == [{}]
+
+
+def test_a_group_shortcut_still_matches_the_goal(tmp_path: Path) -> None:
+    """A candidate whose pattern disagrees with the goal's bindings gets no key, even when
+    its :if group (which does not mention the shared variable) was worked out for another."""
+    f = goal_rules(tmp_path, "(lit ?r) :goal (clean ?r) :if (door ?y ?x) "
+                             ":select (min (size ?x))")
+    out = check_rules(f, TOY, "goal", state=STATE, functions=SIZES, goal="(clean kitchen)",
+                      candidates=["(lit kitchen)", "(lit hall)"])
+    assert out.kept == ["(lit kitchen)"]

@@ -105,8 +105,10 @@ class Program:
         self.cond_out = tuple(sorted(cfv - bound0))
         # Where the candidate's own arguments give cond_in: its group is found without
         # binding anything (most candidates of a keyed select are settled by their group).
+        # (Not where the goal binds a candidate variable too: matching may then fail.)
         self.cond_in_pos: tuple[int, ...] | None = None
-        if self.plain and set(self.cond_in) <= set(args):
+        goal_args = frozenset(rule.goal.args) if rule.goal is not None else frozenset()
+        if self.plain and set(self.cond_in) <= set(args) and not goal_args & set(args):
             self.cond_in_pos = tuple(args.index(v) for v in self.cond_in)
         self._memo: dict[tuple[str, ...], list[tuple[str, ...]]] = {}
         self._memo_for: tuple[object, object] | None = None
