@@ -58,8 +58,8 @@ def test_nearest_first_agrees_with_a_full_scan(rules: RuleSet) -> None:
     slow.nearest = None  # every argmin by scanning its solutions
     a, b = fast.solve(), slow.solve()
     assert a.valid and b.valid
-    assert "nearest-probes" in a.decisions and "nearest-probes" not in b.decisions
-    assert a.cost == b.cost
+    assert "nearest-scans" in a.decisions and "nearest-scans" not in b.decisions
+    assert a.cost == b.cost and a.plan == b.plan  # ties are broken by name either way
 
 
 def test_replay_rejects_broken_plans(rules: RuleSet) -> None:
@@ -160,3 +160,105 @@ def test_the_time_limit_holds_inside_a_descent() -> None:
     got = plan_lifted(task, load_rules(port.with_suffix(".rules"), port), time_limit=0.5)
     assert got.status in ("timeout", "unsolvable")
     assert time.monotonic() - start < 3.0
+
+
+def test_state_keeps_its_off_goal_facts_and_drops_emptied_values() -> None:
+    goals = frozenset({("on", "a", "c-0-0")})
+    s = LiftedState([("on", "a", "c-0-0"), ("on", "b", "c-0-1")], goals)
+    assert s.off_goal is not None and list(s.off_goal.by_pred["on"]) == [("b", "c-0-1")]
+    s.remove(("on", "a", "c-0-0"))
+    s.add(("on", "a", "c-0-2"))
+    assert list(s.off_goal.by_pred["on"]) == [("b", "c-0-1"), ("a", "c-0-2")]
+    assert "c-0-0" not in s.values_at("on", 1)  # its last fact went: the value goes too
+    assert sorted(s.values_at("on", 1)) == ["c-0-1", "c-0-2"]
+
+
+def test_a_watched_index_follows_the_facts() -> None:
+    s = LiftedState([("on", "a", "c-0-0"), ("on", "b", "c-0-1"), ("on", "a", "c-1-1")])
+    seen: dict[str, int] = {}
+
+    class Multiset:
+        def add(self, v: str) -> None:
+            seen[v] = seen.get(v, 0) + 1
+
+        def remove(self, v: str) -> None:
+            seen[v] -= 1
+
+    s.watch("on", 0, "a", 1, Multiset())
+    assert seen == {"c-0-0": 1, "c-1-1": 1}
+    s.remove(("on", "a", "c-0-0"))
+    s.add(("on", "b", "c-0-0"))  # another letter: not watched
+    s.add(("on", "a", "c-2-2"))
+    assert {k: v for k, v in seen.items() if v} == {"c-1-1": 1, "c-2-2": 1}
+
+
+def test_cell_index_yields_its_cells_outward_as_a_full_sort_would() -> None:
+    import random
+
+    sc = generate(40, 33, 3, 2, seed=1)
+    table = CellDistances(sc)
+    index = table.spatial_index("dist")
+    assert index is not None and table.spatial_index("other") is None
+    rng = random.Random(5)
+    cells = [cell_name((r, c)) for r in range(40) for c in range(33)]
+    held: dict[str, int] = {}
+    for _ in range(600):
+        c = rng.choice(cells)
+        if held.get(c) and rng.random() < 0.4:
+            index.remove(c)
+            held[c] -= 1
+        else:
+            index.add(c)
+            held[c] = held.get(c, 0) + 1
+    live = sorted(c for c, n in held.items() if n)
+    assert len(index) == len(live)
+    for origin in rng.sample(cells, 25):
+        got = list(index.nearest(origin))
+        want = sorted((table[("dist", (origin, c))], c) for c in live if c != origin)
+        assert [d for _, d in got] == [d for d, _ in want]
+        assert sorted(got, key=lambda cd: (cd[1], cd[0])) == [(c, d) for d, c in want]
+
+
+def test_every_nearest_search_agrees_with_brute_force(rules: RuleSet) -> None:
+    """Probing outward, scanning a small pool and walking a spatial index all find what
+    evaluating the formula for every object finds: the same least value, the same ties."""
+
+    class Checked(LiftedPlanner):
+        calls = 0
+
+        def _nearest_min(self, f, e, expr, fname, x, y, self_value, view):  # type: ignore[no-untyped-def]
+            got = super()._nearest_min(f, e, expr, fname, x, y, self_value, view)
+            typed = sorted(self._objects(self.var_types.get(y)))
+            brute = self._nearest_of(e, fname, x, y, self_value,
+                                     [o for o in typed if self._holds(f, {**e, y: o}, view)])
+            assert (got and (got[0], got[1])) == (brute and (brute[0], brute[1]))
+            Checked.calls += 1
+            return got
+
+    task = task_from_data(MIXED, generate(36, 36, 330, 3, seed=3).problem())
+    res = Checked(task, rules).solve()
+    assert res.valid and Checked.calls > 500
+    for path in ("nearest-probes", "nearest-scans", "nearest-indexed", "spatial-indexes"):
+        assert res.decisions.get(path, 0) > 0, path
+    assert res.plan == LiftedPlanner(task, rules).solve().plan
+
+
+def test_lifted_plans_do_not_depend_on_string_hashing() -> None:
+    """The task's facts are a frozenset, whose order changes with string hashing: neither
+    the index order nor the ties may follow it (a 100x100 committed plan once did)."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("from vgp.gps.lifted import plan_lifted\n"
+            "from vgp.model.mixed_pieces import generate\n"
+            "from vgp.rules import load_rules\n"
+            "from vgp.solve import domain_file, task_from_data\n"
+            "d = domain_file('mixed_pieces')\n"
+            "t = task_from_data(d, generate(30, 30, 250, 4, 1).problem())\n"
+            "r = load_rules(d.with_suffix('.rules'), d)\n"
+            "print([str(a) for a in plan_lifted(t, r).plan + plan_lifted(t, r, commit=True).plan])")
+    outs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           check=True, env={**os.environ, "PYTHONHASHSEED": str(seed)}).stdout
+            for seed in (1, 2)}
+    assert len(outs) == 1

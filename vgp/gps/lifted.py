@@ -10,11 +10,16 @@ on that space by joining their formulas against the state (``vgp.rules.evaluate`
 ``(min E ...)`` key whose first term is a function of two objects ("the closest empty cell to
 ?a") is answered by asking the function table for objects in increasing value from the bound
 one (its optional ``nearest(name, origin)``; ``symmetric``: names with f(a, b) == f(b, a)) and
-stopping at the first value worse than the best found. Without that method, or when few
-objects qualify, the space is scanned.
+stopping at the first value worse than the best found. Where the state's indexes bound the
+objects that can qualify to a few (the free goal cells of one letter), those are scanned; a set
+asked for repeatedly gets a spatial index from the table (optional ``spatial_index(name)``:
+``add``, ``remove``, ``nearest(origin)``), kept up to date as facts change, and is searched
+outward through it. Without these methods the space is scanned.
 
 Semantics follow :mod:`vgp.rules.policy` with two differences: ties the rules leave are broken
-by generation order (there is no h_add estimate without a grounding), and a ``(min K1 K2)``
+by the names of the objects a ``min`` key's variables take (else by generation order: there is
+no h_add estimate without a grounding), the same whichever way the minimum was found; and a
+``(min K1 K2)``
 key is minimised term by term over the joint bindings (a binding whose K1 is best but K2
 undefined hides others; the shipped rules never meet it). The descent mirrors
 :func:`vgp.gps.search.means_ends`: from the top-level goal the rules prefer, the first instance
@@ -35,7 +40,7 @@ Every plan is replayed by :func:`replay` on a plain set of facts before it is re
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any, cast
 
@@ -46,6 +51,7 @@ from vgp.rules import ast
 from vgp.rules.ast import Action as RuleAction
 from vgp.rules.ast import Choice, Rule, RuleSet
 from vgp.rules.evaluate import Env, Evaluator, GoalAtom, View, match
+from vgp.rules.joins import not_goal_twin as _not_goal_twin
 
 Args = tuple[str, ...]
 Key = tuple[float, ...]
@@ -56,12 +62,21 @@ class LiftedState:
     """Facts with incremental indexes: per predicate, and per (predicate, position, value).
 
     Serves :class:`vgp.rules.evaluate.Evaluator` in place of a ground state's index (the same
-    ``by_pred`` / ``lookup`` / ``in`` interface, atoms instead of fact ids)."""
+    ``by_pred`` / ``lookup`` / ``in`` interface, atoms instead of fact ids).
 
-    def __init__(self, atoms: Iterable[Atom] = ()) -> None:
+    Given ``goals``, it also keeps ``off_goal``: its atoms that are not among them (the
+    blocks still to move), in the same order as here, so that a join over "a fact that is
+    not a goal" scans those rather than every fact."""
+
+    def __init__(self, atoms: Iterable[Atom] = (), goals: frozenset[Atom] | None = None
+                 ) -> None:
         self.atoms: set[Atom] = set()
         self.by_pred: dict[str, dict[Args, None]] = {}
         self._by_pos: dict[tuple[str, int], dict[str, dict[Args, None]]] = {}
+        self._goals = goals
+        self.off_goal: LiftedState | None = None if goals is None else LiftedState()
+        # Indexes kept up to date with the values at one position of some facts (see watch).
+        self._watches: dict[str, list[tuple[int | None, str | None, int, Any]]] = {}
         for a in atoms:
             self.add(a)
 
@@ -79,6 +94,11 @@ class LiftedState:
         self.by_pred.setdefault(pred, {})[args] = None
         for i, v in enumerate(args):
             self._by_pos.setdefault((pred, i), {}).setdefault(v, {})[args] = None
+        if self.off_goal is not None and atom not in cast(frozenset[Atom], self._goals):
+            self.off_goal.add(atom)
+        for kpos, kval, pos, index in self._watches.get(pred, ()):
+            if kpos is None or args[kpos] == kval:
+                index.add(args[pos])
 
     def remove(self, atom: Atom) -> None:
         if atom not in self.atoms:
@@ -87,7 +107,29 @@ class LiftedState:
         pred, args = atom[0], atom[1:]
         del self.by_pred[pred][args]
         for i, v in enumerate(args):
-            del self._by_pos[(pred, i)][v][args]
+            index = self._by_pos[(pred, i)]
+            at = index[v]
+            del at[args]
+            if not at:  # so that the index's size counts the values that have facts
+                del index[v]
+        if self.off_goal is not None:
+            self.off_goal.remove(atom)
+        for kpos, kval, pos, index in self._watches.get(pred, ()):
+            if kpos is None or args[kpos] == kval:
+                index.remove(args[pos])
+
+    def watch(self, pred: str, kpos: int | None, kval: str | None, pos: int, index: Any) -> None:
+        """Keep ``index`` (``add``/``remove`` of a value, a multiset) holding the values at
+        ``pos`` of the facts of ``pred`` (those with ``kval`` at ``kpos``, if given)."""
+        facts = self.by_pred.get(pred, {}) if kpos is None else \
+            self._by_pos.get((pred, kpos), {}).get(cast(str, kval), {})
+        for args in facts:
+            index.add(args[pos])
+        self._watches.setdefault(pred, []).append((kpos, kval, pos, index))
+
+    def values_at(self, pred: str, pos: int) -> dict[str, dict[Args, None]]:
+        """The facts of ``pred`` by their value at ``pos`` (only values that have some)."""
+        return self._by_pos.setdefault((pred, pos), {})
 
     def lookup(self, pred: str, pos: int, value: str) -> Iterable[Args]:
         index = self._by_pos.get((pred, pos))
@@ -98,12 +140,22 @@ class LiftedState:
 
 class _LiftedEvaluator(Evaluator):
     """The rules' evaluator over a lifted state; pending goals come from an index kept up to
-    date as actions apply (the ground evaluator filters every goal of the predicate)."""
+    date as actions apply (the ground evaluator filters every goal of the predicate), and
+    so do the state's facts that are not goals."""
 
     pending: dict[bool, LiftedState]
+    exact_pending = True
+    has_off_goal = True
 
     def pending_facts(self, positive: bool, view: View) -> Any:
         return self.pending[positive]
+
+    def off_goal_facts(self, view: View) -> Any:
+        return cast(LiftedState, view.facts).off_goal
+
+    def _namespace(self) -> dict[str, Any]:
+        return {**super()._namespace(), "off_goal_facts": self.off_goal_facts,
+                "pending_sets": {k: v.atoms for k, v in self.pending.items()}}
 
 
 class _Identity:
@@ -162,6 +214,20 @@ class LiftedResult:
     firings: dict[str, int] = field(default_factory=dict)
 
 
+@dataclass
+class _Pool:
+    """Where the values of a variable can come from: the facts of one conjunct ``atom`` in
+    ``src`` (with ``kval`` at ``kpos`` when a position is bound), ``size`` of them."""
+
+    size: int
+    values: Iterable[str]
+    atom: ast.Atom | ast.GoalRef
+    src: LiftedState
+    kpos: int | None
+    kval: str | None
+    pos: int
+
+
 class _OutOfTime(Exception):
     """The time limit passed inside a descent (one descent may enumerate for long)."""
 
@@ -201,8 +267,12 @@ class LiftedPlanner:
         self._typed: dict[str | None, frozenset[str]] = {}
         self._neg_cache: dict[int, tuple[ast.Formula, ast.Formula]] = {}
         self.deadline: float | None = None
-        self.state = LiftedState(task.init)
+        self._spatial: dict[tuple[Any, ...], Any] = {}
+        self._asked: set[tuple[Any, ...]] = set()
         self._goal_pos = frozenset(task.goal)
+        # Sorted: the order facts enter the indexes is the order joins meet them, and a
+        # frozenset's order changes with the interpreter's string hashing.
+        self.state = LiftedState(sorted(task.init), self._goal_pos)
         self._goal_neg = frozenset(task.goal_neg)
         self.ev.pending = {
             True: LiftedState(g for g in task.goal if g not in self.state),
@@ -510,7 +580,7 @@ class LiftedPlanner:
                 mapping[t] = canon
         goal_vars = {t for t in (r.goal.args if r.goal else ()) if ast.is_var(t)}
         # A :goal variable that is also the candidate's: the goal's value becomes a test.
-        for v in goal_vars & set(mapping):
+        for v in sorted(goal_vars & set(mapping)):
             tests.append(ast.Same(mapping[v], v, frozenset({mapping[v], v})))
         parts: list[ast.Formula] = list(tests)
         for f in (r.cond, r.test):
@@ -564,10 +634,28 @@ class LiftedPlanner:
     def _count_upto(self, groups: list[_Group], limit: int, view: View) -> int:
         n = 0
         for g in groups:
-            for _ in self._candidates(g, view):
-                n += 1
+            if g.explicit is not None:
+                n += len(g.explicit)
                 if n >= limit:
                     return n
+                continue
+            # Distinct values of the free variables, without building candidates.
+            free = [v for v in g.vars if v not in g.fixed]
+            f = self._conj(g.conds)
+            if not free:
+                n += self._holds(f, g.fixed, view)
+            else:
+                seen: set[object] = set()
+                one = free[0] if len(free) == 1 else None
+                for s in self._solutions(f, g.fixed, view, free):
+                    k = s[one] if one is not None else tuple([s[v] for v in free])
+                    if k not in seen:
+                        seen.add(k)
+                        n += 1
+                        if n >= limit:
+                            return n
+            if n >= limit:
+                return n
         return n
 
     # ------------------------------------------------------------ minimising keys
@@ -715,85 +803,181 @@ class LiftedPlanner:
 
     def _nearest_min(self, f: ast.And, e: Env, expr: ast.Expr, fname: str, x: str, y: str,
                      self_value: float | None, view: View) -> tuple[float, list[Env]] | None:
-        """The least ``expr`` (``_nearest_form``: f(x, y), or K at y = x) over ``y``: objects
-        are taken outward from ``x`` until one qualifies and the next is farther; when the
-        first ``PROBE`` objects out do not qualify and few objects qualify at all, those are
-        evaluated instead (the far end of a nearly finished board)."""
+        """The least ``expr`` (``_nearest_form``: f(x, y), or K at y = x) over ``y``, ties in
+        name order: objects are taken outward from ``x`` until one qualifies and the next is
+        farther. Where an index of the state bounds the objects that can qualify to a few
+        (``PROBE``, or four times the probes made so far), those are evaluated instead (the
+        far end of a nearly finished board)."""
         assert self.nearest is not None
         if not self._holds(f, e, view):  # nothing qualifies: no need to look around
             return None
         typed = self._objects(self.var_types.get(y))
-        best: float | None = None
-        ties: list[Env] = []
-        probes = 0
-
+        # Only the conjuncts linked to y by unbound variables decide whether a value of y
+        # qualifies: the rest hold apart from it (f has a solution), and need no test.
+        f = self._linked(f, e, y)
         # Compiled once for the call: each probe is then one test on one reused dictionary.
         bound = frozenset(v for v in f.fv if v in e or v == y)
         fn = self._compiled_for(f, bound)[1]
         is_test = f.fv <= bound
         probe_env = dict(e)
-        # Necessary for ``o`` to qualify: it stands at its place in each state atom and
-        # pending goal of ``f`` that mentions it; most probes fail, and this is one lookup.
-        needs = [(self.state, c.pred, c.args.index(y)) for c in f.args
-                 if isinstance(c, ast.Atom) and not c.static and y in c.args]
-        needs += [(self.ev.pending[c.positive], c.pred, c.args.index(y)) for c in f.args
-                  if isinstance(c, ast.GoalRef) and c.kind is ast.GoalKind.PENDING
-                  and y in c.args]
+        needs, pool = self._needs(f, e, y)
+        # Every value the pool holds satisfies f when f is its one conjunct, y alone free.
+        exact = pool is not None and len(f.args) == 1 and pool.atom is f.args[0] and \
+            f.fv - e.keys() == {y}
 
-        def consider(o: str, v: float) -> None:
-            nonlocal best
-            for src, pred, pos in needs:
-                if not src.lookup(pred, pos, o):
-                    return
+        def qualifies(o: str) -> bool:
+            for idx in needs:  # one lookup each, and most probes fail here
+                if not idx.get(o):
+                    return False
             probe_env[y] = o
-            ok = fn(probe_env, view) if is_test else next(iter(fn(probe_env, view)),
-                                                          None) is not None
-            if not ok:
-                return
-            if best is None or v < best:
-                best = v
-                ties.clear()
-                ties.append({**e, y: o})
-            elif v == best:
-                ties.append({**e, y: o})
+            if is_test:
+                return bool(fn(probe_env, view))
+            return next(iter(fn(probe_env, view)), None) is not None
 
+        test = _always if exact else qualifies
+        if pool is not None and pool.size <= PROBE:
+            return self._scan_nearest(e, fname, x, y, self_value, pool.values, typed, test)
+        best: float | None = None
+        ties: list[Env] = []
+        probes = 0
         own_done = self_value is None or x not in typed
         budget = PROBE
-        for o, d in self.nearest(fname, x):
+        index = None if pool is None else self._pool_index(pool, fname)
+        probe = qualifies
+        if index is not None:  # the pool's own values, outward: no budget, nothing else
+            probe, budget = test, -1
+            self._tally("nearest-indexed", 1)
+        for o, d in (self.nearest(fname, x) if index is None else index.nearest(x)):
             if not own_done and self_value is not None and self_value <= d:
                 own_done = True
-                consider(x, self_value)
+                if qualifies(x):
+                    best, ties = _tie(best, ties, self_value, {**e, y: x})
             if best is not None and d > best:
                 break
-            if o in typed:
-                probes += 1
-                consider(o, d)
-                if best is None and probes >= budget:
+            if o not in typed:
+                continue
+            probes += 1
+            if probe(o):
+                best, ties = _tie(best, ties, d, {**e, y: o})
+            elif best is None and probes == budget:
+                if pool is not None and pool.size <= 4 * budget:
+                    self._tally("nearest-probes", probes)
+                    return self._scan_nearest(e, fname, x, y, self_value, pool.values, typed,
+                                              test)
+                if pool is None:
                     few = self._few_values(f, e, y, 4 * budget, view)
                     if few is not None:
-                        self.counts["nearest-probes"] = self.counts.get(
-                            "nearest-probes", 0) + probes
+                        self._tally("nearest-probes", probes)
                         return self._nearest_of(e, fname, x, y, self_value, few)
-                    budget *= 4  # many qualify: keep looking outward
+                budget *= 4  # many qualify: keep looking outward
         else:
-            if not own_done and self_value is not None:
-                consider(x, self_value)
-        self.counts["nearest-probes"] = self.counts.get("nearest-probes", 0) + probes
-        return None if best is None else (best, ties)
+            if not own_done and self_value is not None and qualifies(x):
+                best, ties = _tie(best, ties, self_value, {**e, y: x})
+        self._tally("nearest-probes", probes)
+        if best is None:
+            return None
+        if len(ties) > 1:
+            ties.sort(key=lambda t: t[y])
+        return best, ties
+
+    def _linked(self, f: ast.And, e: Env, y: str) -> ast.And:
+        """The conjuncts of ``f`` joined to ``y`` through variables ``e`` leaves unbound."""
+        linked = {y}
+        rest = list(f.args)
+        part: list[ast.Formula] = []
+        grew = True
+        while grew:
+            grew = False
+            for c in list(rest):
+                if any(v in linked for v in c.fv if v not in e):
+                    part.append(c)
+                    rest.remove(c)
+                    linked |= c.fv - e.keys()
+                    grew = True
+        if not rest:
+            return f
+        return self._conj(tuple(c for c in f.args if c in part))
+
+    def _needs(self, f: ast.And, e: Env, y: str) -> tuple[list[dict[str, Any]], _Pool | None]:
+        """For each state atom and pending goal of ``f`` that mentions ``y``: the index, by
+        ``y``'s value, of the facts there (``y`` qualifies only where each has some); and of
+        those sources, the smallest as (its size, the values of ``y`` it holds), sized in
+        constant time (a position bound by ``e`` narrows it: the goals of one letter)."""
+        needs: list[dict[str, Any]] = []
+        pool: _Pool | None = None
+        for c in f.args:
+            if isinstance(c, ast.Atom) and not c.static:
+                src = self._source_of(c, f.args)
+            elif isinstance(c, ast.GoalRef) and c.kind is ast.GoalKind.PENDING:
+                src = self.ev.pending[c.positive]
+            else:
+                continue
+            if y not in c.args:
+                continue
+            pos = c.args.index(y)
+            idx = src.values_at(c.pred, pos)
+            needs.append(idx)
+            here = _Pool(len(idx), cast(Iterable[str], idx), c, src, None, None, pos)
+            for k, t in enumerate(c.args):
+                value = e.get(t) if ast.is_var(t) else t
+                if k != pos and value is not None:
+                    facts = cast(dict[Args, None], src.lookup(c.pred, k, value))
+                    if len(facts) < here.size:
+                        here = _Pool(len(facts), _at(facts, pos), c, src, k, value, pos)
+            if pool is None or here.size < pool.size:
+                pool = here
+        return needs, pool
+
+    def _pool_index(self, pool: _Pool, fname: str) -> Any:
+        """The function table's spatial index of ``pool``'s values, kept up to date from
+        the second time that pool is asked for (None: the table has none)."""
+        key = (id(pool.src), pool.atom.pred, pool.kpos, pool.kval, pool.pos, fname)
+        got = self._spatial.get(key)
+        if got is None:
+            make = getattr(self.functions, "spatial_index", None)
+            if make is None:
+                return None
+            if key not in self._asked:  # a first ask: probing may well do
+                self._asked.add(key)
+                return None
+            got = self._spatial[key] = make(fname)
+            if got is None:
+                return None
+            pool.src.watch(pool.atom.pred, pool.kpos, pool.kval, pool.pos, got)
+            self._tally("spatial-indexes", 1)
+        return got
+
+    def _scan_nearest(self, e: Env, fname: str, x: str, y: str, self_value: float | None,
+                      values: Iterable[str], typed: frozenset[str],
+                      qualifies: Callable[[str], bool]) -> tuple[float, list[Env]] | None:
+        self._tally("nearest-scans", 1)
+        kept = [o for o in dict.fromkeys(values) if o in typed and qualifies(o)]
+        return self._nearest_of(e, fname, x, y, self_value, kept)
+
+    def _tally(self, what: str, n: int) -> None:
+        self.counts[what] = self.counts.get(what, 0) + n
+
+    def _source_of(self, atom: ast.Atom, conjuncts: tuple[ast.Formula, ...]) -> LiftedState:
+        """The state, or its facts that are not goals where ``conjuncts`` also ask that."""
+        if self.state.off_goal is not None and _not_goal_twin(atom, list(conjuncts)):
+            return self.state.off_goal
+        return self.state
 
     def _nearest_of(self, e: Env, fname: str, x: str, y: str, self_value: float | None,
                     values: list[str]) -> tuple[float, list[Env]] | None:
         """The least ``_nearest_form`` value over ``values`` of ``y``, read off the function
         directly (the expression's own evaluation, without an environment per value)."""
         functions = self.functions
-        scored: list[tuple[float | None, str]] = []
-        for o in values:
-            if o == x and self_value is not None:
-                scored.append((self_value, o))
-            else:
-                v = functions.get((fname, (x, o)))
-                scored.append((None if v is None else float(v), o))
-        got = _least((v, {y: o}) for v, o in scored)
+        batch = getattr(functions, "distances", None)
+        vals: list[float | None]
+        if batch is not None:  # the table's own loop (optional protocol)
+            vals = batch(fname, x, values)
+        else:
+            vals = [None if (v := functions.get((fname, (x, o)))) is None else float(v)
+                    for o in values]
+        if self_value is not None and x in values:
+            vals[values.index(x)] = self_value
+        got = _least(((v, {y: o}) for v, o in zip(vals, values, strict=True)), (y,))
         return None if got is None else (got[0], [{**e, **b} for b in got[1]])
 
     def _few_values(self, f: ast.And, e: Env, y: str, limit: int, view: View
@@ -816,8 +1000,8 @@ class LiftedPlanner:
                  view: View, checked: bool = False) -> tuple[float, list[Env]] | None:
         """The least ``expr`` over ``values`` of ``y`` (``checked``: all satisfy ``f``)."""
         envs = ({**e, y: o} for o in values)
-        return _least((self.ev.value(expr, e2, view), e2) for e2 in envs
-                      if checked or self._holds(f, e2, view))
+        return _least(((self.ev.value(expr, e2, view), e2) for e2 in envs
+                       if checked or self._holds(f, e2, view)), (y,))
 
     def _scan_min(self, f: ast.And, e: Env, expr: ast.Expr, unbound: list[str], view: View
                   ) -> tuple[float, list[Env]] | None:
@@ -831,7 +1015,7 @@ class LiftedPlanner:
                     seen.add(k)
                     yield {**e, **dict(zip(unbound, k, strict=True))}
 
-        return _least((self.ev.value(expr, e2, view), e2) for e2 in envs())
+        return _least(((self.ev.value(expr, e2, view), e2) for e2 in envs()), unbound)
 
     # ------------------------------------------------------------ formulas
 
@@ -865,18 +1049,20 @@ class LiftedPlanner:
                    ) -> Iterator[Env]:
         """Solutions of ``f`` extending ``env``, with ``need`` bound too (over their types'
         objects where ``f`` does not bind them: correct, slow)."""
-        bound = frozenset(v for v in f.fv if v in env)
-        if f.fv <= bound:
+        fv = f.fv
+        bound = frozenset(v for v in fv if v in env)
+        if fv <= bound:
             sols: Iterable[Env] = (env,) if self._compiled_for(f, bound)[1](env, view) else ()
         else:
             sols = self._compiled_for(f, bound)[1](env, view)
+        # A solution binds every variable of f: only the others can be missing.
+        missing = [v for v in need if v not in fv and v not in env]
+        if not missing:
+            yield from sols
+            return
         for s in sols:
-            missing = [v for v in need if v not in s]
-            if not missing:
-                yield s
-            else:
-                self._count("enumerated")
-                yield from self._complete(s, missing)
+            self._count("enumerated")
+            yield from self._complete(s, missing)
 
     def _complete(self, env: Env, missing: list[str]) -> Iterator[Env]:
         if not missing:
@@ -1007,8 +1193,29 @@ def _rename(node: Any, mapping: Mapping[str, str]) -> Any:
     return node
 
 
-def _least(scored: Iterable[tuple[float | None, Env]]) -> tuple[float, list[Env]] | None:
-    """The least defined value and every binding that reaches it; None if none is defined."""
+def _always(o: str) -> bool:
+    return True
+
+
+def _at(facts: Iterable[Args], pos: int) -> Iterator[str]:
+    return (a[pos] for a in facts)
+
+
+def _tie(best: float | None, ties: list[Env], v: float, env: Env
+         ) -> tuple[float, list[Env]]:
+    """``best`` and ``ties`` updated with one more value ``v`` reached by ``env``."""
+    if best is None or v < best:
+        return v, [env]
+    if v == best:
+        ties.append(env)
+    return best, ties
+
+
+def _least(scored: Iterable[tuple[float | None, Env]], by: Sequence[str] = ()
+           ) -> tuple[float, list[Env]] | None:
+    """The least defined value and every binding that reaches it, in the order of their
+    values of ``by`` (names: the same whichever way the bindings were found); None if no
+    value is defined."""
     best: float | None = None
     ties: list[Env] = []
     for v, e2 in scored:
@@ -1018,4 +1225,8 @@ def _least(scored: Iterable[tuple[float | None, Env]]) -> tuple[float, list[Env]
             best, ties = v, [e2]
         elif v == best:
             ties.append(e2)
-    return None if best is None else (best, ties)
+    if best is None:
+        return None
+    if by and len(ties) > 1:
+        ties.sort(key=lambda t: tuple(t[v] for v in by))
+    return best, ties

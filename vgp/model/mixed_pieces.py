@@ -7,10 +7,11 @@ cell ?c". Blocks with the same letter are then interchangeable by construction, 
 
 from __future__ import annotations
 
+import heapq
 import math
 import random
 from collections import Counter
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -109,6 +110,8 @@ class CellDistances(Mapping[FunctionKey, float]):
         # Grounding asks for every cell pair: names parsed once, distances once per offset.
         self._cells: dict[str, Cell | None] = {}
         self._by_offset: dict[tuple[int, int], float] = {}
+        self._name_grid: list[list[str]] | None = None
+        self._abs_table: list[list[float]] | None = None
 
     def _cell(self, name: str) -> Cell | None:
         if name in self._cells:
@@ -176,10 +179,48 @@ class CellDistances(Mapping[FunctionKey, float]):
 
     def _nearest(self, r0: int, c0: int) -> Iterator[tuple[str, float]]:
         rows, cols = self._sc.rows, self._sc.cols
+        names = self._names()
         for dr, dc, d in self._offsets():
             r, c = r0 + dr, c0 + dc
             if 0 <= r < rows and 0 <= c < cols:
-                yield f"c-{r}-{c}", d
+                yield names[r][c], d
+
+    def distances(self, name: str, origin: str, others: Iterable[str]) -> list[float | None]:
+        """``dist(origin, o)`` for each of ``others`` (None where undefined: o == origin or
+        not a cell). Optional protocol: the lifted engine asks this for the few qualifying
+        cells of a nearly finished board, rather than one lookup per cell."""
+        a = self._cell(origin) if name == "dist" else None
+        if a is None:
+            return [None for _ in others]
+        table = self._by_abs_offset()
+        r0, c0 = a
+        cells, cell = self._cells, self._cell
+        out: list[float | None] = []
+        for o in others:
+            b = cells[o] if o in cells else cell(o)
+            out.append(None if b is None or b == a else table[abs(b[0] - r0)][abs(b[1] - c0)])
+        return out
+
+    def spatial_index(self, name: str) -> CellIndex | None:
+        """An empty :class:`CellIndex` for ``dist`` (None for anything else). Optional
+        protocol: the lifted engine keeps one per set of cells it asks "the closest of" often
+        (the free goal cells of one letter), updated as the set changes."""
+        return CellIndex(self) if name == "dist" else None
+
+    def _names(self) -> list[list[str]]:
+        got = self._name_grid
+        if got is None:
+            got = self._name_grid = [[cell_name((r, c)) for c in range(self._sc.cols)]
+                                     for r in range(self._sc.rows)]
+        return got
+
+    def _by_abs_offset(self) -> list[list[float]]:
+        got = self._abs_table
+        if got is None:
+            sc = self._sc
+            got = self._abs_table = [[float(sc.move_cost((0, 0), (dr, dc)))
+                                      for dc in range(sc.cols)] for dr in range(sc.rows)]
+        return got
 
     def _offsets(self) -> list[tuple[int, int, float]]:
         # Every offset a board allows, by rounded distance: sorted once (200x200: 160k, 0.2 s).
@@ -194,6 +235,88 @@ class CellDistances(Mapping[FunctionKey, float]):
             )
             self._offset_list = got
         return got
+
+
+class CellIndex:
+    """A changing set of cells (a multiset: a cell added twice is removed twice), bucketed by
+    board region so that its cells are found in increasing distance from any cell without
+    looking at the far ones: rings of buckets around the origin are opened only while their
+    distance bound is below the next cell's distance."""
+
+    SIDE = 8  # cells per bucket side
+
+    def __init__(self, table: CellDistances) -> None:
+        sc = table._sc
+        self._table = table
+        self._rows, self._cols = sc.rows, sc.cols
+        self._nr, self._nc = -(-sc.rows // self.SIDE), -(-sc.cols // self.SIDE)
+        self._buckets: dict[tuple[int, int], dict[str, Cell]] = {}
+        self._count: dict[str, int] = {}
+        # The least distance of a cell g rows (or columns) away: a bound for a ring.
+        self._gap = [float(sc.move_cost((0, 0), (g, 0)))
+                     for g in range(max(sc.rows, sc.cols) + 1)]
+
+    def __len__(self) -> int:
+        return len(self._count)
+
+    def add(self, name: str) -> None:
+        n = self._count.get(name, 0)
+        self._count[name] = n + 1
+        if n == 0:
+            cell = self._table._cell(name)
+            if cell is not None:
+                key = (cell[0] // self.SIDE, cell[1] // self.SIDE)
+                self._buckets.setdefault(key, {})[name] = cell
+
+    def remove(self, name: str) -> None:
+        n = self._count.get(name, 0)
+        if n > 1:
+            self._count[name] = n - 1
+            return
+        if n == 1:
+            del self._count[name]
+            cell = self._table._cell(name)
+            if cell is not None:
+                del self._buckets[(cell[0] // self.SIDE, cell[1] // self.SIDE)][name]
+
+    def nearest(self, origin: str) -> Iterator[tuple[str, float]]:
+        """``(cell, dist(origin, cell))`` for the cells held other than ``origin``, in
+        non-decreasing distance (equal ones by name within a ring)."""
+        a = self._table._cell(origin)
+        if a is None:
+            return
+        table = self._table._by_abs_offset()
+        side, buckets, gap = self.SIDE, self._buckets, self._gap
+        r0, c0 = a
+        br, bc = r0 // side, c0 // side
+        last = max(br, bc, self._nr - 1 - br, self._nc - 1 - bc)
+        heap: list[tuple[float, str]] = []
+        for k in range(last + 1):
+            for key in _ring(br, bc, k, self._nr, self._nc):
+                for name, (r, c) in buckets.get(key, {}).items():
+                    if name != origin:
+                        heapq.heappush(heap, (table[abs(r - r0)][abs(c - c0)], name))
+            bound = gap[min(k * side + 1, len(gap) - 1)] if k < last else math.inf
+            while heap and heap[0][0] <= bound:
+                d, name = heapq.heappop(heap)
+                yield name, d
+
+
+def _ring(br: int, bc: int, k: int, nr: int, nc: int) -> Iterator[tuple[int, int]]:
+    """The buckets at Chebyshev distance ``k`` from ``(br, bc)`` inside an nr x nc grid."""
+    if k == 0:
+        yield br, bc
+        return
+    for c in range(max(bc - k, 0), min(bc + k, nc - 1) + 1):
+        if br - k >= 0:
+            yield br - k, c
+        if br + k < nr:
+            yield br + k, c
+    for r in range(max(br - k + 1, 0), min(br + k - 1, nr - 1) + 1):
+        if bc - k >= 0:
+            yield r, bc - k
+        if bc + k < nc:
+            yield r, bc + k
 
 
 def _parse_grid(doc: YamlDoc, key: str) -> Grid:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 from vgp.gps.ground import GroundTask, same_mapping
 from vgp.rules import ast
@@ -124,6 +124,11 @@ class Evaluator:
     # cost microseconds per lookup, and rules ask the same few again and again.
     _values: dict[tuple[str, tuple[str, ...]], float | None] = field(default_factory=dict)
     _split: list[tuple[str, Args]] | None = None  # each fact as (predicate, arguments)
+    # Capabilities of a state other than a ground one (the lifted engine's): pending_facts
+    # holds exactly the pending goals (no state test needed), and off_goal_facts(view) the
+    # state's facts that are not goals. Generated joins use them; the closure form does not.
+    exact_pending: ClassVar[bool] = False
+    has_off_goal: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         task = self.gt.task

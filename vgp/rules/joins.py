@@ -38,6 +38,7 @@ class _Emitter:
         self.entry = sorted(bound)
         self.new: list[str] = []  # variables bound here, in binding order
         self.uses_state = False
+        self.uses_off_goal = False
 
     def emit(self, line: str) -> None:
         self.lines.append("    " * self.depth + line)
@@ -88,6 +89,8 @@ class _Emitter:
                 return f"{g} in view.stack"
             if f.kind is GoalKind.GOAL:
                 return f"{g} in goals"
+            if self.ev.exact_pending:
+                return f"{a} in pending_sets[{f.positive}]"
             return f"({g} in goals and true_in({a}, view) != {f.positive})"
         if isinstance(f, ast.Not):
             inner = self.test(f.arg)
@@ -114,14 +117,17 @@ class _Emitter:
 
     # ---- generators
 
-    def loop(self, f: ast.Atom | ast.GoalRef, bound: set[str]) -> None:
+    def loop(self, f: ast.Atom | ast.GoalRef, bound: set[str], off_goal: bool = False) -> None:
+        """A loop binding ``f``'s unbound variables (``off_goal``: over the state's facts
+        that are not goals, for ``f`` and ``(not (goal f))`` at once)."""
         args = f.args
         key = next((i for i, t in enumerate(args) if not ast.is_var(t) or t in bound), None)
         pred = repr(f.pred)
         if isinstance(f, ast.Atom):
-            src = "statics_facts" if f.static else "sf"
+            src = "statics_facts" if f.static else "og" if off_goal else "sf"
             if not f.static:
                 self.uses_state = True
+                self.uses_off_goal |= off_goal
             if key is None:
                 it = f"{src}.by_pred.get({pred}, ())"
             else:
@@ -152,7 +158,8 @@ class _Emitter:
                 name = self.names[a] = f"v{len(self.names)}"
                 self.emit(f"{name} = {t}[{i}]")
                 self.new.append(a)
-        if isinstance(f, ast.GoalRef) and f.kind is GoalKind.PENDING:
+        if isinstance(f, ast.GoalRef) and f.kind is GoalKind.PENDING and \
+                not self.ev.exact_pending:
             self.require(f"true_in(({pred}, *{t}), view) != {f.positive}")
 
 
@@ -221,7 +228,8 @@ def compile_join(ev: Evaluator, f: ast.And, bound: frozenset[str], namespace: di
     """``f`` as one generated function, in the join order of the closure form; None when a
     conjunct binds variables other than by an atom. ``namespace`` holds what the code reads:
     ``statics``, ``statics_facts``, ``fid``, ``goals``, ``goal_facts``, ``true_in``,
-    ``state_facts``, ``pending_facts``."""
+    ``state_facts``, ``pending_facts`` (and ``off_goal_facts``, ``pending_sets`` where the
+    evaluator has them)."""
     em = _Emitter(ev, bound, test_rank)
     em.lines.append("def join(env, view):")
     remaining = list(f.args)
@@ -240,11 +248,29 @@ def compile_join(ev: Evaluator, f: ast.And, bound: frozenset[str], namespace: di
         best = min(gens, key=lambda rc: rc[0])[1]
         if not isinstance(best, ast.Atom | ast.GoalRef):
             return None
-        em.loop(best, b)
+        twin = not_goal_twin(best, remaining) if ev.has_off_goal else None
+        if twin is not None:
+            remaining.remove(twin)
+        em.loop(best, b, off_goal=twin is not None)
         remaining.remove(best)
         b |= best.fv
     em.emit(f"yield {em.env_expr(em.new)}")
     if em.uses_state:
         em.lines.insert(1, "    state = view.state")
         em.lines.insert(2, "    sf = state_facts(view)")
+        if em.uses_off_goal:
+            em.lines.insert(3, "    og = off_goal_facts(view)")
     return _define(em, namespace, "join")  # type: ignore[no-any-return]
+
+
+def not_goal_twin(f: ast.Formula, conjuncts: list[ast.Formula]) -> ast.Formula | None:
+    """The conjunct ``(not (goal f))`` for a state atom ``f``, if there is one: the pair is
+    then one loop over the facts that are not goals."""
+    if not isinstance(f, ast.Atom) or f.static:
+        return None
+    for c in conjuncts:
+        if (isinstance(c, ast.Not) and isinstance(c.arg, ast.GoalRef)
+                and c.arg.kind is GoalKind.GOAL and c.arg.positive
+                and c.arg.pred == f.pred and c.arg.args == f.args):
+            return c
+    return None
