@@ -42,7 +42,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any, cast
+from typing import Any, ClassVar, cast
 
 from vgp.gps.ground import GroundTask
 from vgp.gps.task import Atom, Operator, Task, gc_paused, is_var, substitute
@@ -190,6 +190,16 @@ class _Group:
     conds: tuple[ast.Formula, ...] = ()
     explicit: list[Env] | None = None
 
+    _KEEP: ClassVar[Any] = object()
+
+    def but(self, fixed: Any = _KEEP, conds: Any = _KEEP, explicit: Any = _KEEP) -> _Group:
+        """A copy with some fields changed (``dataclasses.replace`` costs more: many)."""
+        keep = _Group._KEEP
+        return _Group(self.op, self.name, self.positive, self.vars,
+                      self.fixed if fixed is keep else fixed,
+                      self.conds if conds is keep else conds,
+                      self.explicit if explicit is keep else explicit)
+
 
 @dataclass
 class _Prepared:
@@ -268,6 +278,9 @@ class LiftedPlanner:
         self._neg_cache: dict[int, tuple[ast.Formula, ast.Formula]] = {}
         self.deadline: float | None = None
         self._spatial: dict[tuple[Any, ...], Any] = {}
+        # Per formula and set of bound variables: what only their shape decides (the
+        # formula is kept alive with it, so that its id stays its own).
+        self._shapes: dict[tuple[Any, ...], tuple[ast.Formula, Any]] = {}
         self._asked: set[tuple[Any, ...]] = set()
         self._goal_pos = frozenset(task.goal)
         # Sorted: the order facts enter the indexes is the order joins meet them, and a
@@ -520,7 +533,7 @@ class LiftedPlanner:
 
     def _prefer_key(self, prefers: list[Rule], g: _Group, cand: Env, current: GoalAtom | None,
                     view: View) -> tuple[Key, ...]:
-        one = replace(g, fixed={**g.fixed, **cand}, conds=(), explicit=None)
+        one = g.but(fixed={**g.fixed, **cand}, conds=(), explicit=None)
         out: list[Key] = []
         for r in prefers:
             prep, env = self._rule_for(r, one, current)
@@ -611,11 +624,11 @@ class LiftedPlanner:
 
     def _narrow(self, g: _Group, f: ast.Formula, env: Env, view: View) -> _Group:
         if g.explicit is not None:
-            return replace(g, explicit=[c for c in g.explicit
+            return g.but(explicit=[c for c in g.explicit
                                         if self._holds(f, {**env, **c}, view)])
         # The rule's :goal bindings ride along in ``fixed`` (its variables are its own).
         # Conjuncts side by side, so that the join picks the best generator among them all.
-        return replace(g, fixed={**g.fixed, **env} if env else g.fixed,
+        return g.but(fixed={**g.fixed, **env} if env else g.fixed,
                        conds=(*g.conds, *_conjuncts(f)))
 
     def _candidates(self, g: _Group, view: View) -> Iterator[Env]:
@@ -698,7 +711,7 @@ class LiftedPlanner:
                     kept.append({v: s[v] for v in g.vars})
         if not kept:
             return None
-        return tuple(key), replace(g, explicit=kept)
+        return tuple(key), g.but(explicit=kept)
 
     def _bind_ahead(self, frontier: list[tuple[Env, ast.And]], later: tuple[ast.Expr, ...],
                     view: View) -> list[tuple[Env, ast.And]]:
@@ -742,10 +755,6 @@ class LiftedPlanner:
                 if self._holds(f2, e, view):
                     return v, [(e, f2)]
             return None
-        if len(unbound) == 1:  # a variable the state fixes (the arm's cell): try its values
-            few = self._prefix_values(f, e, unbound[0], view)
-            if few is not None:
-                return self._pairs(self._best_of(f, e, expr, unbound[0], few, view), f)
         form = _nearest_form(expr)
         if form is not None and self.nearest is not None:
             fname, a, b, self_value = form
@@ -772,6 +781,10 @@ class LiftedPlanner:
                 x = e.get(x_term, x_term) if ast.is_var(x_term) else x_term
                 return self._pairs(self._nearest_min(f, e, expr, fname, x, y, self_value, view),
                                    f)
+        if len(unbound) == 1:  # a variable the state fixes (the arm's cell): try its values
+            few = self._prefix_values(f, e, unbound[0], view)
+            if few is not None:
+                return self._pairs(self._best_of(f, e, expr, unbound[0], few, view), f)
         return self._pairs(self._scan_min(f, e, expr, unbound, view), f)
 
     @staticmethod
@@ -789,12 +802,16 @@ class LiftedPlanner:
     def _prefix_values(self, f: ast.And, e: Env, var: str, view: View) -> list[str] | None:
         """The few values ``var`` takes under the conjuncts of ``f`` about it alone (the arm's
         cell); None when there are none such or too many."""
-        bound = set(e)
-        prefix = tuple(c for c in f.args if var in c.fv and c.fv <= bound | {var})
-        if not prefix:
+        key = (id(f), frozenset(f.fv & e.keys()), var)
+        got = self._shapes.get(key)
+        if got is None:
+            bound = set(e)
+            prefix = tuple(c for c in f.args if var in c.fv and c.fv <= bound | {var})
+            got = self._shapes[key] = (f, self._conj(prefix) if prefix else None)
+        if got[1] is None:
             return None
         out: list[str] = []
-        for s in self._solutions(self._conj(prefix), e, view, [var]):
+        for s in self._solutions(got[1], e, view, [var]):
             if s[var] not in out:
                 out.append(s[var])
                 if len(out) > PROBE:
@@ -816,7 +833,7 @@ class LiftedPlanner:
         # qualifies: the rest hold apart from it (f has a solution), and need no test.
         f = self._linked(f, e, y)
         # Compiled once for the call: each probe is then one test on one reused dictionary.
-        bound = frozenset(v for v in f.fv if v in e or v == y)
+        bound = frozenset(f.fv & {*e, y})
         fn = self._compiled_for(f, bound)[1]
         is_test = f.fv <= bound
         probe_env = dict(e)
@@ -882,6 +899,13 @@ class LiftedPlanner:
 
     def _linked(self, f: ast.And, e: Env, y: str) -> ast.And:
         """The conjuncts of ``f`` joined to ``y`` through variables ``e`` leaves unbound."""
+        key = (id(f), frozenset(f.fv & e.keys()), y, "linked")
+        got = self._shapes.get(key)
+        if got is None:
+            got = self._shapes[key] = (f, self._linked_part(f, e, y))
+        return cast(ast.And, got[1])
+
+    def _linked_part(self, f: ast.And, e: Env, y: str) -> ast.And:
         linked = {y}
         rest = list(f.args)
         part: list[ast.Formula] = []
@@ -903,8 +927,28 @@ class LiftedPlanner:
         ``y``'s value, of the facts there (``y`` qualifies only where each has some); and of
         those sources, the smallest as (its size, the values of ``y`` it holds), sized in
         constant time (a position bound by ``e`` narrows it: the goals of one letter)."""
+        key = (id(f), frozenset(f.fv & e.keys()), y, "needs")
+        got = self._shapes.get(key)
+        if got is None:
+            got = self._shapes[key] = (f, self._need_shapes(f, e, y))
         needs: list[dict[str, Any]] = []
         pool: _Pool | None = None
+        for c, src, pos, idx, keyed in got[1]:
+            needs.append(idx)
+            here = _Pool(len(idx), cast(Iterable[str], idx), c, src, None, None, pos)
+            for k, t in keyed:
+                value = e[t] if ast.is_var(t) else t
+                facts = cast(dict[Args, None], src.lookup(c.pred, k, value))
+                if len(facts) < here.size:
+                    here = _Pool(len(facts), _at(facts, pos), c, src, k, value, pos)
+            if pool is None or here.size < pool.size:
+                pool = here
+        return needs, pool
+
+    def _need_shapes(self, f: ast.And, e: Env, y: str) -> list[tuple[Any, ...]]:
+        """What :meth:`_needs` reads, for ``f`` with ``e``'s variables bound: per conjunct,
+        its source, ``y``'s position, the index by it, and the other bound positions."""
+        out: list[tuple[Any, ...]] = []
         for c in f.args:
             if isinstance(c, ast.Atom) and not c.static:
                 src = self._source_of(c, f.args)
@@ -915,18 +959,10 @@ class LiftedPlanner:
             if y not in c.args:
                 continue
             pos = c.args.index(y)
-            idx = src.values_at(c.pred, pos)
-            needs.append(idx)
-            here = _Pool(len(idx), cast(Iterable[str], idx), c, src, None, None, pos)
-            for k, t in enumerate(c.args):
-                value = e.get(t) if ast.is_var(t) else t
-                if k != pos and value is not None:
-                    facts = cast(dict[Args, None], src.lookup(c.pred, k, value))
-                    if len(facts) < here.size:
-                        here = _Pool(len(facts), _at(facts, pos), c, src, k, value, pos)
-            if pool is None or here.size < pool.size:
-                pool = here
-        return needs, pool
+            keyed = [(k, t) for k, t in enumerate(c.args)
+                     if k != pos and (not ast.is_var(t) or t in e)]
+            out.append((c, src, pos, src.values_at(c.pred, pos), keyed))
+        return out
 
     def _pool_index(self, pool: _Pool, fname: str) -> Any:
         """The function table's spatial index of ``pool``'s values, kept up to date from
@@ -1021,7 +1057,7 @@ class LiftedPlanner:
 
     def _conj(self, conds: tuple[ast.Formula, ...]) -> ast.And:
         """One And object per tuple of conjuncts, so compiled forms are found by identity."""
-        key = tuple(id(c) for c in conds)
+        key = tuple(map(id, conds))
         got = self._conj_cache.get(key)
         if got is None:
             fv: frozenset[str] = frozenset()
@@ -1039,7 +1075,7 @@ class LiftedPlanner:
         return got
 
     def _holds(self, f: ast.Formula, env: Env, view: View) -> bool:
-        bound = frozenset(v for v in f.fv if v in env)
+        bound = frozenset(f.fv & env.keys())
         fn = self._compiled_for(f, bound)[1]
         if f.fv <= bound:
             return bool(fn(env, view))
@@ -1050,7 +1086,7 @@ class LiftedPlanner:
         """Solutions of ``f`` extending ``env``, with ``need`` bound too (over their types'
         objects where ``f`` does not bind them: correct, slow)."""
         fv = f.fv
-        bound = frozenset(v for v in fv if v in env)
+        bound = frozenset(fv & env.keys())
         if fv <= bound:
             sols: Iterable[Env] = (env,) if self._compiled_for(f, bound)[1](env, view) else ()
         else:
