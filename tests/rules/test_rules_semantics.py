@@ -179,6 +179,9 @@ FORMULAS = [
     ("(exists (?x - room) (and (pending (clean ?x)) (door ?x yard)))", True),
     ("(exists (?i - item) (and (pending (at ?i yard)) (heavy ?i)))", True),
     ("(exists (?x - room) (and (lit ?x) (exists (?y - room) (door ?x ?y)) (= ?x ?r)))", True),
+    ("(exists (?x - room) (and (= ?x ?r) (lit ?x)))", True),  # bound by the equality
+    ("(exists (?x - room) (and (= ?r ?x) (not (lit ?x))))", False),
+    ("(exists (?x - room ?y - room) (and (door ?r ?x) (= ?y ?x) (lit ?y)))", False),
     ("(!= ?r hall)", True),
     ("(= hall hall)", True),
     ("true", True),

@@ -209,6 +209,7 @@ class _Prepared:
     formula: tuple[ast.Formula, ...]  # conjuncts of :if, the action's formula, pattern tests
     keys: tuple[ast.Expr, ...]
     own: tuple[str, ...]  # the rule's variables besides the candidate's and the goal's
+    atoms: tuple[ast.Atom, ...] = ()  # the formula's conjuncts that are state atoms
 
 
 @dataclass
@@ -489,7 +490,10 @@ class LiftedPlanner:
         prefers = [r for r in rules if r.action is RuleAction.PREFER]
         best_groups = live
         if prefers and (many if many is not None else self._count_upto(live, 2, view) > 1):
-            for r in prefers:
+            for n, r in enumerate(prefers):
+                # One candidate left: the later prefers cannot change it (as for selects).
+                if n and self._count_upto(best_groups, 2, view) <= 1:
+                    break
                 scored = []
                 for g in best_groups:
                     prep, env = self._rule_for(r, g, current)
@@ -574,7 +578,25 @@ class LiftedPlanner:
             if got is None:
                 return None, None
             env = got
+        if not self._possible(prep, env, g):
+            return None, None  # as if evaluated and holding for no candidate
         return prep, env
+
+    def _possible(self, prep: _Prepared, env: Env, g: _Group) -> bool:
+        """False when a state atom the rule's formula requires has no fact at all (with
+        the values known): ``(hand-empty)`` while holding. Cheap, and skips the search."""
+        state = self.state
+        for c in prep.atoms:
+            for k, t in enumerate(c.args):
+                v = env.get(t, g.fixed.get(t)) if ast.is_var(t) else t
+                if v is not None:
+                    if not state.lookup(c.pred, k, v):
+                        return False
+                    break
+            else:
+                if not (state.by_pred.get(c.pred) if c.args else (c.pred,) in state):
+                    return False
+        return True
 
     def _prepare(self, r: Rule, g: _Group) -> _Prepared | None:
         p = r.candidate
@@ -608,7 +630,8 @@ class LiftedPlanner:
         own = tuple(sorted(fv - set(g.vars) - goal_vars))
         if r.maximize:
             keys = tuple(ast.Arith("-", (k,), k.fv) for k in keys)
-        return _Prepared(r, tuple(parts), keys, own)
+        atoms = tuple(c for c in parts if isinstance(c, ast.Atom) and not c.static)
+        return _Prepared(r, tuple(parts), keys, own, atoms)
 
     def _exists(self, prep: _Prepared) -> ast.Formula:
         body = self._conj(prep.formula)

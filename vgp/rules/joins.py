@@ -242,6 +242,19 @@ def compile_join(ev: Evaluator, f: ast.And, bound: frozenset[str], namespace: di
                 em.require(inline if inline is not None else em.closure_test(c))
                 remaining.remove(c)
             continue
+        same = next((c for c in remaining if isinstance(c, ast.Same) and len(c.fv - b) == 1
+                     and c.left != c.right), None)
+        if same is not None:  # (= ?new ?known): an assignment, not a loop over a type
+            assert isinstance(same, ast.Same)
+            new, known = (same.left, same.right) if same.left in same.fv - b else \
+                (same.right, same.left)
+            value = em.term(known)
+            name = em.names[new] = f"v{len(em.names)}"
+            em.emit(f"{name} = {value}")
+            em.new.append(new)
+            remaining.remove(same)
+            b.add(new)
+            continue
         gens = [(rank, c) for c in remaining if (rank := gen_rank(c, b)) is not None]
         if not gens:
             return None
