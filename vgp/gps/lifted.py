@@ -263,12 +263,18 @@ class LiftedPlanner:
                 var_types[_goal_var(pred, i)] = t
         self.var_types = var_types
         self.ev = _LiftedEvaluator(cast(GroundTask, _LiftedTask(task)), var_types)
-        self.achievers: dict[tuple[str, bool], list[tuple[Operator, tuple[str, ...]]]] = {}
+        # Per operator: its parameters' canonical variables (one name space for all rules),
+        # and per effect the achievers of a goal, the effect's arguments in those names.
+        self._ops: dict[str, tuple[Operator, tuple[tuple[str, str], ...]]] = {
+            op.name: (op, tuple((v, _op_var(op.name, v)) for v in op.variables))
+            for op in task.operators}
+        self.achievers: dict[tuple[str, bool],
+                             list[tuple[Operator, tuple[str, ...], tuple[str, ...]]]] = {}
         for op in task.operators:
-            for p in op.add:
-                self.achievers.setdefault((p[0], True), []).append((op, p[1:]))
-            for p in op.delete:
-                self.achievers.setdefault((p[0], False), []).append((op, p[1:]))
+            canon = tuple(c for _, c in self._ops[op.name][1])
+            for p, positive in [(p, True) for p in op.add] + [(p, False) for p in op.delete]:
+                eff = tuple(_op_var(op.name, t) if is_var(t) else t for t in p[1:])
+                self.achievers.setdefault((p[0], positive), []).append((op, eff, canon))
         self.firings: dict[str, int] = {r.name: 0 for r in self.rules}
         self._by_choice = {c: [r for r in self.rules if r.choice is c] for c in Choice}
         self.counts: dict[str, int] = {}
@@ -362,24 +368,22 @@ class LiftedPlanner:
                  visited: set[GoalAtom]) -> tuple[Operator, Env] | None:
         atom, positive = goal
         groups: list[_Group] = []
-        for op, eff in self.achievers.get((atom[0], positive), []):
-            fixed = match(tuple(_op_var(op.name, t) if is_var(t) else t for t in eff),
-                          atom[1:], {})
+        for op, eff, canon in self.achievers.get((atom[0], positive), []):
+            fixed = match(eff, atom[1:], {})
             if fixed is None:
                 continue
-            groups.append(_Group(True, op.name, True,
-                                 tuple(_op_var(op.name, v) for v in op.variables), fixed))
-        ops = {op.name: op for op in self.task.operators}
+            groups.append(_Group(True, op.name, True, canon, fixed))
+        state = self.state
         for grp, cand in self._decide(Choice.BINDINGS, groups, goal, stack):
-            op = ops[grp.name]
-            binding = {v: cand[_op_var(op.name, v)] for v in op.variables}
+            op, pairs = self._ops[grp.name]
+            binding = {v: cand[c] for v, c in pairs}
             if any(binding.get(a, a) != binding.get(b, b) for a, b in op.eq) or any(
                     binding.get(a, a) == binding.get(b, b) for a, b in op.neq):
                 continue
-            missing: list[GoalAtom] = [(substitute(p, binding), True) for p in op.pre
-                                       if substitute(p, binding) not in self.state]
-            missing += [(substitute(p, binding), False) for p in op.neg
-                        if substitute(p, binding) in self.state]
+            missing: list[GoalAtom] = [(a, True) for a in (substitute(p, binding)
+                                                           for p in op.pre) if a not in state]
+            missing += [(a, False) for a in (substitute(p, binding) for p in op.neg)
+                        if a in state]
             if not missing:
                 return op, binding
             if goal in missing or any(m in stack for m in missing):
@@ -678,7 +682,10 @@ class LiftedPlanner:
             # Distinct values of the free variables, without building candidates.
             free = [v for v in g.vars if v not in g.fixed]
             f = self._conj(g.conds)
-            if not free:
+            quick = self._quick_count(g, free)
+            if quick is not None:
+                n += quick
+            elif not free:
                 n += self._holds(f, g.fixed, view)
             else:
                 seen: set[object] = set()
@@ -693,6 +700,28 @@ class LiftedPlanner:
             if n >= limit:
                 return n
         return n
+
+    def _quick_count(self, g: _Group, free: list[str]) -> int | None:
+        """The number of ``g``'s candidates where it needs no join: no constraint (every
+        object of the free variables' types), or one state atom or pending goal over
+        exactly the free variables (one candidate per fact); None otherwise."""
+        if not g.conds:
+            n = 1
+            for v in free:
+                n *= len(self._objects(self.var_types.get(v)))
+            return n
+        if len(g.conds) != 1:
+            return None
+        c = g.conds[0]
+        if isinstance(c, ast.Atom) and not c.static:
+            src = self.state
+        elif isinstance(c, ast.GoalRef) and c.kind is ast.GoalKind.PENDING:
+            src = self.ev.pending[c.positive]
+        else:
+            return None
+        if list(c.args) != free or len(set(free)) != len(free) or len(free) != len(g.vars):
+            return None
+        return len(src.by_pred.get(c.pred, ()))
 
     # ------------------------------------------------------------ minimising keys
 
