@@ -876,7 +876,8 @@ class LiftedPlanner:
         name order: objects are taken outward from ``x`` until one qualifies and the next is
         farther. Where an index of the state bounds the objects that can qualify to a few
         (``PROBE``, or four times the probes made so far), those are evaluated instead (the
-        far end of a nearly finished board)."""
+        far end of a nearly finished board); a larger such set asked for again is walked
+        outward through the table's spatial index of it (:meth:`_pool_index`)."""
         assert self.nearest is not None
         if not self._holds(f, e, view):  # nothing qualifies: no need to look around
             return None
