@@ -912,7 +912,10 @@ class LiftedPlanner:
         probes = 0
         own_done = self_value is None or x not in typed
         budget = PROBE
-        index = None if pool is None else self._pool_index(pool, fname)
+        # A dense pool is met soon enough looking outward over the board; a sparse one
+        # is walked through its spatial index (1/24: where the two cost about the same).
+        index = None if pool is None or 24 * pool.size > len(typed) else \
+            self._pool_index(pool, fname)
         probe = qualifies
         if index is not None:  # the pool's own values, outward: no budget, nothing else
             probe, budget = test, -1
