@@ -42,6 +42,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cache
 from typing import Any, ClassVar, cast
 
 from vgp.gps.ground import GroundTask
@@ -276,7 +277,13 @@ class LiftedPlanner:
                 eff = tuple(_op_var(op.name, t) if is_var(t) else t for t in p[1:])
                 self.achievers.setdefault((p[0], positive), []).append((op, eff, canon))
         self.firings: dict[str, int] = {r.name: 0 for r in self.rules}
-        self._by_choice = {c: [r for r in self.rules if r.choice is c] for c in Choice}
+        # Per choice point: its select, reject and prefer rules, in file order, and its name.
+        self._kinds = {c: ([r for r in self.rules if r.choice is c
+                            and r.action is RuleAction.SELECT],
+                           [r for r in self.rules if r.choice is c
+                            and r.action is RuleAction.REJECT],
+                           [r for r in self.rules if r.choice is c
+                            and r.action is RuleAction.PREFER], c.value) for c in Choice}
         self.counts: dict[str, int] = {}
         self._prepared: dict[tuple[str, bool, str, bool], _Prepared | None] = {}
         self._compiled: dict[tuple[int, frozenset[str]], tuple[Any, Any]] = {}
@@ -445,15 +452,13 @@ class LiftedPlanner:
     def _decide(self, choice: Choice, groups: list[_Group], current: GoalAtom | None,
                 stack: tuple[GoalAtom, ...]) -> Iterator[tuple[_Group, Env]]:
         """The candidates of ``groups``, best first by the rules for ``choice``."""
-        self._count(choice.value)
+        selects, rejects, prefers, what = self._kinds[choice]
+        self._count(what)
         view = View(cast(frozenset[int], self.state), current, stack,
                     facts=cast(Any, self.state))
-        rules = self._by_choice[choice]
         live = groups
         many: bool | None = None  # more than one candidate in ``live`` (None: not known)
-        for r in rules:
-            if r.action is not RuleAction.SELECT:
-                continue
+        for r in selects:
             if many is None:
                 many = self._count_upto(live, 2, view) > 1
             if not many:
@@ -477,9 +482,7 @@ class LiftedPlanner:
             self.firings[r.name] += 1
             live = [g for k, g in scored if k == best]
             many = None
-        for r in rules:
-            if r.action is not RuleAction.REJECT:
-                continue
+        for r in rejects:
             many = None
             kept: list[_Group] = []
             for g in live:
@@ -491,7 +494,6 @@ class LiftedPlanner:
                 if self._count_upto([g2], 1, view):
                     kept.append(g2)
             live = kept
-        prefers = [r for r in rules if r.action is RuleAction.PREFER]
         best_groups = live
         if prefers and (many if many is not None else self._count_upto(live, 2, view) > 1):
             for n, r in enumerate(prefers):
@@ -1232,8 +1234,13 @@ def _goal_var(pred: str, i: int) -> str:
     return f"?{i}#{pred}"
 
 
+@cache
+def _goal_vars_of(pred: str, arity: int) -> tuple[str, ...]:
+    return tuple(_goal_var(pred, i) for i in range(arity))
+
+
 def _goal_vars(atom: Atom) -> tuple[str, ...]:
-    return tuple(_goal_var(atom[0], i) for i in range(len(atom) - 1))
+    return _goal_vars_of(atom[0], len(atom) - 1)
 
 
 def _predicate_types(ops: Iterable[Operator]) -> dict[str, tuple[str | None, ...]]:
