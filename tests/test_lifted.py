@@ -262,3 +262,14 @@ def test_lifted_plans_do_not_depend_on_string_hashing() -> None:
                            check=True, env={**os.environ, "PYTHONHASHSEED": str(seed)}).stdout
             for seed in (1, 2)}
     assert len(outs) == 1
+
+
+def test_nearest_searches_look_at_few_objects_per_step_on_a_large_board(rules: RuleSet) -> None:
+    """The work of "the closest X" stays a few objects per step as the board grows: on
+    100x100 (2,500 blocks) 15 per step, where outward probing alone took 35 and the far
+    end of the board was scanned whole."""
+    task = task_from_data(MIXED, generate(100, 100, 2500, 12, seed=1).problem())
+    res = plan_lifted(task, rules)
+    assert res.valid
+    looked = res.decisions.get("nearest-probes", 0) + res.decisions.get("nearest-scanned", 0)
+    assert looked / res.steps < 25

@@ -1045,7 +1045,9 @@ class LiftedPlanner:
                       values: Iterable[str], typed: frozenset[str],
                       qualifies: Callable[[str], bool]) -> tuple[float, list[Env]] | None:
         self._tally("nearest-scans", 1)
-        kept = [o for o in dict.fromkeys(values) if o in typed and qualifies(o)]
+        scanned = dict.fromkeys(values)
+        self._tally("nearest-scanned", len(scanned))
+        kept = [o for o in scanned if o in typed and qualifies(o)]
         return self._nearest_of(e, fname, x, y, self_value, kept)
 
     def _tally(self, what: str, n: int) -> None:
