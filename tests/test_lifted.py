@@ -15,7 +15,7 @@ from vgp.gps.lifted import LiftedPlanner, LiftedState, plan_lifted, replay
 from vgp.gps.lifted_solve import ground_size, prefer_lifted
 from vgp.model.mixed_pieces import CellDistances, cell_name, generate
 from vgp.model.plan import Action
-from vgp.rules import RulePolicy, load_rules
+from vgp.rules import RulePolicy, ast, load_rules
 from vgp.rules.ast import RuleSet
 from vgp.solve import load, task_from_data
 
@@ -273,3 +273,72 @@ def test_nearest_searches_look_at_few_objects_per_step_on_a_large_board(rules: R
     assert res.valid
     looked = res.decisions.get("nearest-probes", 0) + res.decisions.get("nearest-scanned", 0)
     assert looked / res.steps < 25
+
+
+def _nearest_vs_brute(planner: LiftedPlanner, facts: list[tuple[str, ...]], atom: object,
+                      e: dict[str, str]) -> tuple[object, object]:
+    from vgp.rules.evaluate import View
+
+    for a in facts:
+        planner.state.add(a)
+    f = planner._conj((atom,))  # type: ignore[arg-type]
+    view = View(planner.state, None, (), facts=planner.state)  # type: ignore[arg-type]
+    expr = ast.Func("dist", ("?x", "?y"), frozenset({"?x", "?y"}))
+    got = planner._nearest_min(f, e, expr, "dist", "c-0-0", "?y", None, view)
+    typed = sorted(planner._objects("cell"))
+    brute = planner._nearest_of(e, "dist", "c-0-0", "?y", None,
+                                [o for o in typed if planner._holds(f, {**e, "?y": o}, view)])
+    return got, brute
+
+
+def test_a_pool_narrowed_by_one_position_is_still_tested_on_the_others(rules: RuleSet) -> None:
+    """A user's atom with two known positions besides y, or y twice: the pool's lookup fixes
+    one position only, so its values must still be tested (they once were taken as is)."""
+    task = task_from_data(MIXED, generate(8, 8, 10, 2, seed=1).problem())
+    p = LiftedPlanner(task, rules)
+    p.var_types["?y"] = "cell"
+    tri = ast.Atom("tri", ("?k", "?t", "?y"), False, frozenset({"?k", "?t", "?y"}))
+    got, brute = _nearest_vs_brute(
+        p, [("tri", "a", "t1", "c-5-5"), ("tri", "a", "t2", "c-0-1"), ("tri", "b", "t1", "c-0-2")],
+        tri, {"?k": "a", "?t": "t1", "?x": "c-0-0"})
+    assert got == brute and brute is not None and brute[1] == [
+        {"?k": "a", "?t": "t1", "?x": "c-0-0", "?y": "c-5-5"}]
+    p = LiftedPlanner(task, rules)
+    p.var_types["?y"] = "cell"
+    pair = ast.Atom("pair", ("?y", "?y"), False, frozenset({"?y"}))
+    got, brute = _nearest_vs_brute(p, [("pair", "c-0-1", "c-3-3"), ("pair", "c-4-4", "c-4-4")],
+                                   pair, {"?x": "c-0-0"})
+    assert got == brute and brute is not None and [t["?y"] for t in brute[1]] == ["c-4-4"]
+
+
+def test_ties_over_several_origins_come_by_name(rules: RuleSet) -> None:
+    from vgp.rules.evaluate import View
+
+    task = task_from_data(MIXED, generate(8, 8, 0, 1, seed=1).problem())
+    out = []
+    for nearest in (True, False):
+        p = LiftedPlanner(task, rules)
+        if not nearest:
+            p.nearest = None  # the full scan
+        p.var_types.update({"?a": "cell", "?b": "cell"})
+        for a in list(p.state.by_pred.get("arm-at", {})):
+            p.state.remove(("arm-at", *a))
+        for a in [("arm-at", "c-5-5"), ("arm-at", "c-0-0"), ("mark", "c-5-6"),
+                  ("mark", "c-0-1")]:
+            p.state.add(a)
+        f = p._conj((ast.Atom("arm-at", ("?a",), False, frozenset({"?a"})),
+                     ast.Atom("mark", ("?b",), False, frozenset({"?b"}))))
+        expr = ast.Func("dist", ("?a", "?b"), frozenset({"?a", "?b"}))
+        got = p._min_over(f, {}, expr, View(p.state, None, (), facts=p.state))  # type: ignore[arg-type]
+        assert got is not None
+        out.append((got[0], [e for e, _ in got[1]]))
+    assert out[0] == out[1] and out[0][1][0]["?a"] == "c-0-0"
+
+
+def test_cell_index_skips_its_origin_however_spelled() -> None:
+    table = CellDistances(generate(4, 4, 1, 1, seed=1))
+    index = table.spatial_index("dist")
+    assert index is not None
+    for c in ("c-0-0", "c-0-1"):
+        index.add(c)
+    assert [c for c, _ in index.nearest("C-0-0")] == ["c-0-1"]

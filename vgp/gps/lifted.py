@@ -19,14 +19,15 @@ outward through it. Without these methods the space is scanned.
 Semantics follow :mod:`vgp.rules.policy` with two differences: ties the rules leave are broken
 by the names of the objects a ``min`` key's variables take (else by generation order: there is
 no h_add estimate without a grounding), the same whichever way the minimum was found; and a
-``(min K1 K2)``
-key is minimised term by term over the joint bindings (a binding whose K1 is best but K2
-undefined hides others; the shipped rules never meet it). The descent mirrors
-:func:`vgp.gps.search.means_ends`: from the top-level goal the rules prefer, the first instance
-that is not a goal loop is applied when applicable, else its missing preconditions are
-subgoaled; the first applicable instance reached is applied and the descent starts over from
-the new state (``commit=False``, the ground engine's regime), or (``commit=True``) the same
-descent continues until its top-level goal holds, re-deciding only below it.
+``(min K1 K2)`` key is minimised term by term over the joint bindings (a binding whose K1 is
+best but K2 undefined hides others; the shipped rules never meet it). Prefers, like selects,
+stop once one candidate is left, so a rule's firings count only decisions it could change.
+The descent mirrors :func:`vgp.gps.search.means_ends`: from the top-level goal the rules
+prefer, the first instance that is not a goal loop is applied when applicable, else its
+missing preconditions are subgoaled; the first applicable instance reached is applied and the
+descent starts over from the new state (``commit=False``, the ground engine's regime), or
+(``commit=True``) the same descent continues until its top-level goal holds, re-deciding only
+below it.
 
 A key ``(if F a b)`` with constant branches is answered by asking whether some candidate
 satisfies the cheaper side. Only each decision's best candidate is found that way; its
@@ -152,7 +153,9 @@ class _LiftedEvaluator(Evaluator):
         return self.pending[positive]
 
     def off_goal_facts(self, view: View) -> Any:
-        return cast(LiftedState, view.facts).off_goal
+        got = cast(LiftedState, view.facts).off_goal
+        assert got is not None, "a lifted state built without its goals"
+        return got
 
     def _namespace(self) -> dict[str, Any]:
         return {**super()._namespace(), "off_goal_facts": self.off_goal_facts,
@@ -829,6 +832,8 @@ class LiftedPlanner:
                             best = got
                         elif got[0] == best[0]:
                             best[1].extend(got[1])
+                    if best is not None and len(best[1]) > 1:  # by name, as a scan has them
+                        best[1].sort(key=lambda t: tuple(t[v] for v in unbound))
                     return self._pairs(best, f)
             elif ub or fname in self.symmetric:
                 x_term, y = (a, b) if ub else (b, a)
@@ -856,7 +861,7 @@ class LiftedPlanner:
     def _prefix_values(self, f: ast.And, e: Env, var: str, view: View) -> list[str] | None:
         """The few values ``var`` takes under the conjuncts of ``f`` about it alone (the arm's
         cell); None when there are none such or too many."""
-        key = (id(f), frozenset(f.fv & e.keys()), var)
+        key = (id(f), frozenset(f.fv & e.keys()), var, "prefix")
         got = self._shapes.get(key)
         if got is None:
             bound = set(e)
@@ -894,8 +899,10 @@ class LiftedPlanner:
         probe_env = dict(e)
         needs, pool = self._needs(f, e, y)
         # Every value the pool holds satisfies f when f is its one conjunct, y alone free.
+        # (The pool's lookup fixes one position: the atom may have no other besides y.)
         exact = pool is not None and len(f.args) == 1 and pool.atom is f.args[0] and \
-            f.fv - e.keys() == {y}
+            f.fv - e.keys() == {y} and pool.atom.args.count(y) == 1 and \
+            len(pool.atom.args) == 1 + (pool.kpos is not None)
 
         def qualifies(o: str) -> bool:
             for idx in needs:  # one lookup each, and most probes fail here

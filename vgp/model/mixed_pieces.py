@@ -294,7 +294,7 @@ class CellIndex:
         for k in range(last + 1):
             for key in _ring(br, bc, k, self._nr, self._nc):
                 for name, (r, c) in buckets.get(key, {}).items():
-                    if name != origin:
+                    if r != r0 or c != c0:  # the origin itself, however it is spelled
                         heapq.heappush(heap, (table[abs(r - r0)][abs(c - c0)], name))
             bound = gap[min(k * side + 1, len(gap) - 1)] if k < last else math.inf
             while heap and heap[0][0] <= bound:

@@ -134,7 +134,7 @@ class Evaluator:
         task = self.gt.task
         statics = task.static_predicates()
         self._static_set = frozenset(a for a in task.init if a[0] in statics)
-        for a in self._static_set:
+        for a in sorted(self._static_set):  # a join meets them in this order: not hashing's
             self._statics.add(a)
         goals = [(g, True) for g in task.goal] + [(g, False) for g in task.goal_neg]
         self._goal_set = frozenset(goals)

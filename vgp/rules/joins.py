@@ -225,11 +225,12 @@ def _define(em: _Emitter, namespace: dict[str, Any], name: str) -> Any:
 
 def compile_join(ev: Evaluator, f: ast.And, bound: frozenset[str], namespace: dict[str, Any],
                  test_rank: Callable[[ast.Formula], int], gen_rank: Ranker) -> Gen | None:
-    """``f`` as one generated function, in the join order of the closure form; None when a
-    conjunct binds variables other than by an atom. ``namespace`` holds what the code reads:
-    ``statics``, ``statics_facts``, ``fid``, ``goals``, ``goal_facts``, ``true_in``,
-    ``state_facts``, ``pending_facts`` (and ``off_goal_facts``, ``pending_sets`` where the
-    evaluator has them)."""
+    """``f`` as one generated function, in the join order of the closure form except that an
+    equality with one side known binds the other first (the closure form enumerates its
+    type); None when a conjunct binds variables other than by an atom or an equality.
+    ``namespace`` holds what the code reads: ``statics``, ``statics_facts``, ``fid``,
+    ``goals``, ``goal_facts``, ``true_in``, ``state_facts``, ``pending_facts`` (and
+    ``off_goal_facts``, ``pending_sets`` where the evaluator has them)."""
     em = _Emitter(ev, bound, test_rank)
     em.lines.append("def join(env, view):")
     remaining = list(f.args)
