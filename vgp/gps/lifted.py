@@ -235,12 +235,19 @@ class _Pool:
     ``src`` (with ``kval`` at ``kpos`` when a position is bound), ``size`` of them."""
 
     size: int
-    values: Iterable[str]
+    facts: Iterable[Any]  # the index by y's value (kpos None), or the facts with kval there
     atom: ast.Atom | ast.GoalRef
     src: LiftedState
     kpos: int | None
     kval: str | None
     pos: int
+
+    @property
+    def values(self) -> Iterable[str]:
+        """The values of y the pool holds (repeats possible), afresh at each call."""
+        if self.kpos is None:
+            return cast(Iterable[str], self.facts)
+        return (a[self.pos] for a in self.facts)
 
 
 class _OutOfTime(Exception):
@@ -1000,12 +1007,12 @@ class LiftedPlanner:
         pool: _Pool | None = None
         for c, src, pos, idx, keyed in got[1]:
             needs.append(idx)
-            here = _Pool(len(idx), cast(Iterable[str], idx), c, src, None, None, pos)
+            here = _Pool(len(idx), idx, c, src, None, None, pos)
             for k, t in keyed:
                 value = e[t] if ast.is_var(t) else t
                 facts = cast(dict[Args, None], src.lookup(c.pred, k, value))
                 if len(facts) < here.size:
-                    here = _Pool(len(facts), _at(facts, pos), c, src, k, value, pos)
+                    here = _Pool(len(facts), facts, c, src, k, value, pos)
             if pool is None or here.size < pool.size:
                 pool = here
         return needs, pool
@@ -1303,10 +1310,6 @@ def _rename(node: Any, mapping: Mapping[str, str]) -> Any:
 
 def _always(o: str) -> bool:
     return True
-
-
-def _at(facts: Iterable[Args], pos: int) -> Iterator[str]:
-    return (a[pos] for a in facts)
 
 
 def _tie(best: float | None, ties: list[Env], v: float, env: Env
