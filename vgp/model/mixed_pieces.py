@@ -109,9 +109,8 @@ class CellDistances(Mapping[FunctionKey, float]):
         self._offset_list: list[tuple[int, int, float]] | None = None
         # Grounding asks for every cell pair: names parsed once, distances once per offset.
         self._cells: dict[str, Cell | None] = {}
-        self._by_offset: dict[tuple[int, int], float] = {}
         self._name_grid: list[list[str]] | None = None
-        self._abs_table: list[list[float]] | None = None
+        self._abs_table: list[list[float]] | None = None  # by |row offset|, |column offset|
 
     def _cell(self, name: str) -> Cell | None:
         if name in self._cells:
@@ -131,11 +130,7 @@ class CellDistances(Mapping[FunctionKey, float]):
         a, b = self._cell(args[0]), self._cell(args[1])
         if a is None or b is None or a == b:
             raise KeyError(key)
-        off = (abs(a[0] - b[0]), abs(a[1] - b[1]))
-        d = self._by_offset.get(off)
-        if d is None:
-            d = self._by_offset[off] = float(self._sc.move_cost((0, 0), off))
-        return d
+        return self._by_abs_offset()[abs(a[0] - b[0])][abs(a[1] - b[1])]
 
     def __iter__(self) -> Iterator[FunctionKey]:
         cells = [cell_name(c) for c in self._sc.cells()]
@@ -248,7 +243,6 @@ class CellIndex:
     def __init__(self, table: CellDistances) -> None:
         sc = table._sc
         self._table = table
-        self._rows, self._cols = sc.rows, sc.cols
         self._nr, self._nc = -(-sc.rows // self.SIDE), -(-sc.cols // self.SIDE)
         self._buckets: dict[tuple[int, int], dict[str, Cell]] = {}
         self._count: dict[str, int] = {}
