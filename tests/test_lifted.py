@@ -342,3 +342,23 @@ def test_cell_index_skips_its_origin_however_spelled() -> None:
     for c in ("c-0-0", "c-0-1"):
         index.add(c)
     assert [c for c, _ in index.nearest("C-0-0")] == ["c-0-1"]
+
+
+def test_static_preconditions_constrain_the_candidates_from_the_start() -> None:
+    """On a block relocation bay the retrieval's rank successor is a static fact: an instance
+    with a wrong one can never apply, and the descent now never proposes it (it used to
+    subgoal the static fact and give up at the first retrieval)."""
+    from vgp.model.brp import read_caserta
+    from vgp.solve import domain_file
+
+    port = domain_file("port")
+    sc = read_caserta(ROOT / "benchmarks/caserta/3x3/data3-3-1.dat")
+    task = task_from_data(port, sc.problem())
+    planner = LiftedPlanner(task, load_rules(port.with_suffix(".rules"), port))
+    leaf = planner._achieve((("on-ship", "c1"), True), (), set())
+    assert leaf is not None
+    op, binding = leaf
+    statics = task.static_predicates()
+    for p in op.pre:
+        if p[0] in statics:
+            assert tuple(binding.get(t, t) for t in p) in task.init, p

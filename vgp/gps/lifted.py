@@ -281,6 +281,20 @@ class LiftedPlanner:
             for op in task.operators}
         self.achievers: dict[tuple[str, bool],
                              list[tuple[Operator, tuple[str, ...], tuple[str, ...]]]] = {}
+        # An instance whose static precondition is false can never apply (grounding drops
+        # it): the operator's static preconditions constrain its candidates from the start.
+        statics = task.static_predicates()
+        self._static_conds: dict[str, tuple[ast.Formula, ...]] = {}
+        for op in task.operators:
+            names = dict(self._ops[op.name][1])
+            conds: list[ast.Formula] = []
+            for p, positive in [(p, True) for p in op.pre] + [(p, False) for p in op.neg]:
+                if p[0] not in statics:
+                    continue
+                args = tuple(names.get(t, t) if is_var(t) else t for t in p[1:])
+                a = ast.Atom(p[0], args, True, frozenset(t for t in args if is_var(t)))
+                conds.append(a if positive else ast.Not(a, a.fv))
+            self._static_conds[op.name] = tuple(conds)
         for op in task.operators:
             canon = tuple(c for _, c in self._ops[op.name][1])
             for p, positive in [(p, True) for p in op.add] + [(p, False) for p in op.delete]:
@@ -389,11 +403,14 @@ class LiftedPlanner:
             fixed = match(eff, atom[1:], {})
             if fixed is None:
                 continue
-            groups.append(_Group(True, op.name, True, canon, fixed))
+            groups.append(_Group(True, op.name, True, canon, fixed,
+                                 self._static_conds[op.name]))
         state = self.state
         for grp, cand in self._decide(Choice.BINDINGS, groups, goal, stack):
             op, pairs = self._ops[grp.name]
             binding = {v: cand[c] for v, c in pairs}
+            if not self._well_typed(op, binding):
+                continue  # the joins bind by facts, which do not know the parameters' types
             if any(binding.get(a, a) != binding.get(b, b) for a, b in op.eq) or any(
                     binding.get(a, a) == binding.get(b, b) for a, b in op.neq):
                 continue
@@ -419,6 +436,9 @@ class LiftedPlanner:
                     return leaf
             return None
         return None
+
+    def _well_typed(self, op: Operator, binding: Env) -> bool:
+        return all(t is None or binding[v] in self._objects(t) for v, t in op.params)
 
     def _apply(self, op: Operator, binding: Env) -> None:
         pending = self.ev.pending
