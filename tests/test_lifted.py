@@ -147,19 +147,30 @@ def test_commit_mode_keeps_to_its_goal_and_replays(rules: RuleSet) -> None:
 
 
 def test_the_time_limit_holds_inside_a_descent() -> None:
-    """A port whose rules send the lifted descent enumerating: it stops at the limit (it
-    used to check the clock between descents only, and ran for minutes)."""
+    """Without rules every choice is an enumeration: on a 100x100 board the first descent
+    alone runs for minutes; it stops at the limit (it used to check the clock between
+    descents only)."""
     import time
 
+    task = task_from_data(MIXED, generate(100, 100, 2000, 6, seed=1).problem())
+    start = time.monotonic()
+    got = plan_lifted(task, None, time_limit=0.5)
+    assert got.status == "timeout" and got.steps == 0
+    assert time.monotonic() - start < 3.0
+
+
+def test_a_bindings_select_keeps_to_its_own_operator() -> None:
+    """The ground engine picks the operator, then its bindings; the lifted one decides both
+    at once, so a bindings select for one operator (no retrieval out of turn) must not drop
+    the other operators' instances (the relocations that free the cell)."""
     from vgp.model.port import generate_port
     from vgp.solve import domain_file
 
     port = domain_file("port")
     task = task_from_data(port, generate_port(2, large=2).problem())
-    start = time.monotonic()
-    got = plan_lifted(task, load_rules(port.with_suffix(".rules"), port), time_limit=0.5)
-    assert got.status in ("timeout", "unsolvable")
-    assert time.monotonic() - start < 3.0
+    got = plan_lifted(task, load_rules(port.with_suffix(".rules"), port), time_limit=10)
+    assert got.status == "solved" and got.valid
+    assert replay(task, got.plan) == (True, got.cost, "")
 
 
 def test_state_keeps_its_off_goal_facts_and_drops_emptied_values() -> None:

@@ -22,6 +22,10 @@ no h_add estimate without a grounding), the same whichever way the minimum was f
 ``(min K1 K2)`` key is minimised term by term over the joint bindings (a binding whose K1 is
 best but K2 undefined hides others; the shipped rules never meet it). Prefers, like selects,
 stop once one candidate is left, so a rule's firings count only decisions it could change.
+The operator and bindings choices are one decision here: a bindings select narrows only its
+own operator's instances (as the ground engine's bindings choice, made after the operator's),
+and instances whose static preconditions fail or whose values have the wrong type are never
+candidates.
 The descent mirrors :func:`vgp.gps.search.means_ends`: from the top-level goal the rules
 prefer, the first instance that is not a goal loop is applied when applicable, else its
 missing preconditions are subgoaled; the first applicable instance reached is applied and the
@@ -486,32 +490,16 @@ class LiftedPlanner:
         self._count(what)
         view = View(cast(frozenset[int], self.state), current, stack,
                     facts=cast(Any, self.state))
-        live = groups
+        if choice is Choice.BINDINGS and len({g.name for g in groups}) > 1:
+            # The ground engine chooses the operator first, then its bindings: a bindings
+            # select keeps only among its own operator's instances, never drops another's.
+            live = []
+            for name in dict.fromkeys(g.name for g in groups):
+                live += self._selected(selects, [g for g in groups if g.name == name],
+                                       current, view)
+        else:
+            live = self._selected(selects, groups, current, view)
         many: bool | None = None  # more than one candidate in ``live`` (None: not known)
-        for r in selects:
-            if many is None:
-                many = self._count_upto(live, 2, view) > 1
-            if not many:
-                break
-            scored: list[tuple[Key, _Group]] = []
-            for g in live:
-                prep, env = self._rule_for(r, g, current)
-                if prep is None or env is None:
-                    continue
-                if prep.keys:
-                    got = self._argmin(g, prep, env, view)
-                    if got is not None:
-                        scored.append(got)
-                else:
-                    g2 = self._narrow(g, self._exists(prep), env, view)
-                    if self._count_upto([g2], 1, view):
-                        scored.append(((), g2))
-            if not scored:
-                continue
-            best = min(k for k, _ in scored)
-            self.firings[r.name] += 1
-            live = [g for k, g in scored if k == best]
-            many = None
         for r in rejects:
             many = None
             kept: list[_Group] = []
@@ -570,6 +558,38 @@ class LiftedPlanner:
         rest.sort(key=lambda x: (x[0], x[1]))
         for _, _, g, cand in rest:
             yield g, cand
+
+    def _selected(self, selects: list[Rule], live: list[_Group], current: GoalAtom | None,
+                  view: View) -> list[_Group]:
+        """``live`` narrowed by the select rules, each keeping the candidates it matches and
+        satisfies (with a key: those of the best key); a select that would keep none, or
+        with one candidate left, is skipped."""
+        many: bool | None = None  # more than one candidate in ``live`` (None: not known)
+        for r in selects:
+            if many is None:
+                many = self._count_upto(live, 2, view) > 1
+            if not many:
+                break
+            scored: list[tuple[Key, _Group]] = []
+            for g in live:
+                prep, env = self._rule_for(r, g, current)
+                if prep is None or env is None:
+                    continue
+                if prep.keys:
+                    got = self._argmin(g, prep, env, view)
+                    if got is not None:
+                        scored.append(got)
+                else:
+                    g2 = self._narrow(g, self._exists(prep), env, view)
+                    if self._count_upto([g2], 1, view):
+                        scored.append(((), g2))
+            if not scored:
+                continue
+            best = min(k for k, _ in scored)
+            self.firings[r.name] += 1
+            live = [g for k, g in scored if k == best]
+            many = None
+        return live
 
     def _prefer_key(self, prefers: list[Rule], g: _Group, cand: Env, current: GoalAtom | None,
                     view: View) -> tuple[Key, ...]:
