@@ -373,3 +373,14 @@ def test_static_preconditions_constrain_the_candidates_from_the_start() -> None:
     for p in op.pre:
         if p[0] in statics:
             assert tuple(binding.get(t, t) for t in p) in task.init, p
+
+
+def test_a_deep_descent_is_cut_not_a_recursion_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    import vgp.gps.lifted as lifted
+
+    task = task_from_data(MIXED, generate(12, 12, 40, 4, seed=1).problem())
+    monkeypatch.setattr(lifted, "MAX_DEPTH", 2)
+    got = plan_lifted(task, None, time_limit=5)  # no rules: goal chains go deep
+    assert got.status in ("solved", "timeout", "unsolvable")
+    assert got.decisions.get("depth-limit", 0) > 0
+    assert got.status != "unsolvable" or "subgoals deep" in got.message

@@ -62,6 +62,9 @@ from vgp.rules.joins import not_goal_twin as _not_goal_twin
 Args = tuple[str, ...]
 Key = tuple[float, ...]
 PROBE = 48  # fewer qualifying objects than this: scan them rather than look outward
+# Subgoals below a top-level goal beyond which a branch is given up (each is a Python frame:
+# a rule-less descent on a large board went past the interpreter's recursion limit).
+MAX_DEPTH = 300
 
 
 class LiftedState:
@@ -392,7 +395,10 @@ class LiftedPlanner:
                         top = g if commit else None
                         break
             if leaf is None:
-                return "unsolvable", "no applicable action reached by the descent"
+                why = "no applicable action reached by the descent"
+                if self.counts.get("depth-limit"):
+                    why += f" (branches cut at {MAX_DEPTH} subgoals deep)"
+                return "unsolvable", why
             self._apply(*leaf)
             plan.append(leaf)
 
@@ -427,6 +433,9 @@ class LiftedPlanner:
             if goal in missing or any(m in stack for m in missing):
                 self._count("goal-loop")
                 continue
+            if len(stack) >= MAX_DEPTH:
+                self._count("depth-limit")
+                return None
             sub_groups = [_Group(False, m[0][0], m[1], _goal_vars(m[0]),
                                  dict(zip(_goal_vars(m[0]), m[0][1:], strict=True)))
                           for m in missing]
