@@ -82,7 +82,7 @@ class LiftedState:
         self.atoms: set[Atom] = set()
         self.by_pred: dict[str, dict[Args, None]] = {}
         self._by_pos: dict[tuple[str, int], dict[str, dict[Args, None]]] = {}
-        self._goals = goals
+        self._goals = goals if goals is not None else frozenset()
         self.off_goal: LiftedState | None = None if goals is None else LiftedState()
         # Indexes kept up to date with the values at one position of some facts (see watch).
         self._watches: dict[str, list[tuple[int | None, str | None, int, Any]]] = {}
@@ -103,7 +103,7 @@ class LiftedState:
         self.by_pred.setdefault(pred, {})[args] = None
         for i, v in enumerate(args):
             self._by_pos.setdefault((pred, i), {}).setdefault(v, {})[args] = None
-        if self.off_goal is not None and atom not in cast(frozenset[Atom], self._goals):
+        if self.off_goal is not None and atom not in self._goals:
             self.off_goal.add(atom)
         for kpos, kval, pos, index in self._watches.get(pred, ()):
             if kpos is None or args[kpos] == kval:
@@ -302,8 +302,7 @@ class LiftedPlanner:
                 a = ast.Atom(p[0], args, True, frozenset(t for t in args if is_var(t)))
                 conds.append(a if positive else ast.Not(a, a.fv))
             self._static_conds[op.name] = tuple(conds)
-        for op in task.operators:
-            canon = tuple(c for _, c in self._ops[op.name][1])
+            canon = tuple(names.values())
             for p, positive in [(p, True) for p in op.add] + [(p, False) for p in op.delete]:
                 eff = tuple(_op_var(op.name, t) if is_var(t) else t for t in p[1:])
                 self.achievers.setdefault((p[0], positive), []).append((op, eff, canon))
@@ -713,11 +712,11 @@ class LiftedPlanner:
     def _narrow(self, g: _Group, f: ast.Formula, env: Env, view: View) -> _Group:
         if g.explicit is not None:
             return g.but(explicit=[c for c in g.explicit
-                                        if self._holds(f, {**env, **c}, view)])
+                                   if self._holds(f, {**env, **c}, view)])
         # The rule's :goal bindings ride along in ``fixed`` (its variables are its own).
         # Conjuncts side by side, so that the join picks the best generator among them all.
         return g.but(fixed={**g.fixed, **env} if env else g.fixed,
-                       conds=(*g.conds, *_conjuncts(f)))
+                     conds=(*g.conds, *_conjuncts(f)))
 
     def _candidates(self, g: _Group, view: View) -> Iterator[Env]:
         """Every candidate of ``g`` (its variables bound), each once, in generation order."""
