@@ -9,6 +9,12 @@ Each instance (benchmarks/caserta, read as vgp import-brp does) is planned by:
   the first plan, then the engine's shortcut pass);
 - ``anytime``: the same with ``--anytime`` improvement, search and improvement bounded by
   ``--anytime-limit`` seconds after grounding;
+- ``lifted``: the same rules played by the lifted engine (no grounding; its first plan is
+  the ground engine's first plan, min-max);
+- ``lifted-anytime``: ``lifted`` then branch and bound over the rules' choices
+  (``vgp.gps.lifted_search``: limited discrepancy, cut by the rule file's lower bound),
+  ``--anytime-limit`` seconds in all (``--lifted-nodes N``: N expansions instead, so that
+  the result does not depend on the machine);
 - ``norules``: the gps engine without rules (its default gbfs);
 - ``fd`` / ``fd-opt``: Fast Downward lama-first / A* + LM-cut through unified-planning, on the
   ``--fd-classes`` only;
@@ -42,6 +48,8 @@ sys.path.insert(0, str(ROOT))
 from vgp.errors import PlanningError  # noqa: E402
 from vgp.gps.engine import plan  # noqa: E402
 from vgp.gps.ground import ground  # noqa: E402
+from vgp.gps.lifted import plan_lifted  # noqa: E402
+from vgp.gps.lifted_search import plan_lifted_anytime  # noqa: E402
 from vgp.gps.search import Status  # noqa: E402
 from vgp.model.brp import min_max_relocations, parse_caserta, read_caserta  # noqa: E402
 from vgp.model.port import PortScenario  # noqa: E402
@@ -55,7 +63,7 @@ CLASSES = ("3x3", "3x5", "4x4", "4x6", "5x4", "5x6", "5x8", "6x6", "10x10")
 # Best published heuristic class averages (ant colony, Jovanovic, Tuba & Voss 2019; see
 # benchmarks/caserta/README.md) for the classes without optima in optima.tsv.
 ACO = {"5x6": 22.15, "5x8": 27.73, "6x6": 31.05, "10x10": 113.45}
-PLANNERS = ("rules", "anytime", "norules", "fd", "fd-opt", "minmax")
+PLANNERS = ("rules", "anytime", "lifted", "lifted-anytime", "norules", "fd", "fd-opt", "minmax")
 
 
 @dataclass
@@ -116,6 +124,19 @@ def run_gps(sc: PortScenario, problem: Problem, rules: RuleSet | None, time_limi
                first=res.first_cost, nodes=res.nodes)
 
 
+def run_lifted(sc: PortScenario, problem: Problem, rules: RuleSet, time_limit: float,
+               anytime: bool, nodes: int | None) -> Row:
+    if anytime:
+        res = plan_lifted_anytime(problem.task, rules, time_limit, max_nodes=nodes)
+    else:
+        res = plan_lifted(problem.task, rules, time_limit)
+    if res.status != "solved":
+        return Row(sc.name, "", "", res.status, None, res.time_s)
+    steps = [(a.name, tuple(a.args)) for a in res.plan]
+    return Row(sc.name, "", "", "solved", relocations(sc, steps), res.time_s,
+               first=res.first_cost, nodes=int(res.search.get("nodes", 0)) or None)
+
+
 def run_min_max(sc: PortScenario, path: Path) -> Row:
     start = time.monotonic()
     stacks = parse_caserta(path.read_text(encoding="utf-8"), path)
@@ -139,6 +160,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--time-limit", type=float, default=10.0, help="[s] per run, grounding in")
     ap.add_argument("--anytime-limit", type=float, default=1.0,
                     help="[s] time limit of the anytime runs (vgp solve --anytime --time-limit)")
+    ap.add_argument("--lifted-nodes", type=int, default=None, metavar="N",
+                    help="lifted-anytime: stop after N expansions (deterministic)")
     ap.add_argument("--planners", default=",".join(PLANNERS))
     ap.add_argument("--fd-classes", default="3x3,3x5,4x4")
     ap.add_argument("--quiet", action="store_true", help="only the summary")
@@ -156,6 +179,9 @@ def main(argv: list[str] | None = None) -> int:
     runners: dict[str, Callable[[PortScenario, Problem, Path], Row]] = {
         "rules": lambda sc, pb, _: run_gps(sc, pb, rules, args.time_limit, None),
         "anytime": lambda sc, pb, _: run_gps(sc, pb, rules, args.time_limit, args.anytime_limit),
+        "lifted": lambda sc, pb, _: run_lifted(sc, pb, rules, args.time_limit, False, None),
+        "lifted-anytime": lambda sc, pb, _: run_lifted(sc, pb, rules, args.anytime_limit, True,
+                                                       args.lifted_nodes),
         "norules": lambda sc, pb, _: run_gps(sc, pb, None, args.time_limit, None),
         "fd": lambda sc, pb, _: run_fd(sc, pb, "fd", args.time_limit),
         "fd-opt": lambda sc, pb, _: run_fd(sc, pb, "fd-opt", args.time_limit),
@@ -163,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     }
     rows: list[Row] = []
     if not args.quiet:
-        print(f"{'instance':<18} {'planner':<8} {'status':<9} {'reloc':>5} {'first':>5} "
+        print(f"{'instance':<18} {'planner':<14} {'status':<9} {'reloc':>5} {'first':>5} "
               f"{'opt':>4} {'time':>8} {'ground':>8} {'build':>6}")
     for cls in classes:
         for path in instances(cls, args.instances):
@@ -184,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append(row)
                 if not args.quiet:
                     g = f"{row.ground_s:8.3f}" if row.ground_s is not None else " " * 8
-                    print(f"{row.instance:<18} {p:<8} {row.status:<9} "
+                    print(f"{row.instance:<18} {p:<14} {row.status:<9} "
                           f"{row.relocations if row.relocations is not None else '-':>5} "
                           f"{row.first if row.first is not None else '-':>5} "
                           f"{best.get(row.instance, '-'):>4} {row.time_s:8.3f} {g} "
@@ -196,7 +222,7 @@ def main(argv: list[str] | None = None) -> int:
 def summary(rows: list[Row], best: dict[str, int], classes: list[str], planners: list[str]
             ) -> None:
     print()
-    print(f"{'class':<6} {'planner':<8} {'solved':>7} {'reloc':>7} {'opt':>7} {'gap':>7} "
+    print(f"{'class':<6} {'planner':<14} {'solved':>7} {'reloc':>7} {'opt':>7} {'gap':>7} "
           f"{'ACO':>6} {'first':>7} {'mean t':>7} {'max t':>7} {'ground':>7}")
     for cls in classes:
         for p in planners:
@@ -204,7 +230,7 @@ def summary(rows: list[Row], best: dict[str, int], classes: list[str], planners:
             if not mine:
                 continue
             ok = [r for r in mine if r.status == "solved" and r.relocations is not None]
-            line = f"{cls:<6} {p:<8} {len(ok):>3}/{len(mine):<3}"
+            line = f"{cls:<6} {p:<14} {len(ok):>3}/{len(mine):<3}"
             if ok:
                 mean = statistics.fmean(r.relocations or 0 for r in ok)
                 opts = [best[r.instance] for r in ok if r.instance in best]

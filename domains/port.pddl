@@ -26,8 +26,10 @@
 ; Cost: a relocation costs (move-cost ?from ?to), an insertion or a removal (ship-cost ?slot):
 ; static functions the problem fills for its cost model, arm travel in millimetres, or 1 for a
 ; relocation and 0 for the ship's legs.
-; (rank-value ?r) numbers the retrieval order; no action uses it: it is there so that control
-; rules (domains/port.rules) can compare priorities, as block relocation heuristics do.
+; (rank-value ?r) numbers the retrieval order, (tier ?p) a slot's tier (1 at the bottom), and
+; (least-move-cost) is the cheapest relocation's cost; no action uses them: they are there for
+; control rules (domains/port.rules), to compare priorities and heights, as block relocation
+; heuristics and bounds do.
 (define (domain port)
   (:requirements :strips :typing :negative-preconditions :equality :action-costs)
   (:types
@@ -56,6 +58,8 @@
     (move-cost ?from ?to - slot) - number
     (ship-cost ?p - slot) - number
     (rank-value ?r - rank) - number       ; 1 for the first retrieval, 2 the next...: for rules
+    (tier ?p - slot) - number             ; 1 for the lowest slot of a stack: for rules
+    (least-move-cost) - number            ; no relocation costs less: for rules' bounds
     (total-cost) - number)
 
   (:action insert-small

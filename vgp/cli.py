@@ -50,7 +50,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
             args.strategy is None and policy is not None and _too_big_to_ground(problem))):
         from vgp.gps.lifted_solve import solve_lifted
 
-        out = solve_lifted(problem, policy.rules if policy else None, args.time_limit)
+        out = solve_lifted(problem, policy.rules if policy else None, args.time_limit,
+                           anytime=args.anytime or args.anytime_budget is not None,
+                           budget=args.anytime_budget)
     else:
         out = solve(problem, args.planner, args.time_limit, strategy,
                     anytime=args.anytime or args.anytime_budget is not None, policy=policy,

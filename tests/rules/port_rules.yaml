@@ -135,6 +135,12 @@ cases:
     goal: (target-stack b1c1)
     candidates: [(aim-small c1 b1t1c2 b1c2 r1), (aim-small c1 b1t1c1 b1c1 r1)]
     expect: {kept: [(aim-small c1 b1t1c1 b1c1 r1)]}
+  - rule: aim-small-where-it-is
+    name: "the next retrieval, not another container of its stack"
+    state: (small-at c1 b1t1c1) (in-port c1) (small-at c4 b1t2c1) (in-port c4) (small-at c2 b1t1c2) (in-port c2) (free b1t3c1) (free b1t2c2) (free b1t3c2) (turn r1) (restricted)
+    goal: (target-stack b1c1)
+    candidates: [(aim-small c4 b1t2c1 b1c1 r4), (aim-small c1 b1t1c1 b1c1 r1)]
+    expect: {kept: [(aim-small c1 b1t1c1 b1c1 r1)]}
   - rule: aim-large-where-it-is
     name: "the large target where it stands"
     state: (small-at c1 b1t1c1) (in-port c1) (small-at c2 b1t1c2) (in-port c2) (small-at c5 b1t1c3) (in-port c5) (small-at c6 b1t1c4) (in-port c6) (small-at c3 b1t1c5) (in-port c3) (large-at big b1t2c1) (in-port big) (free b1t3c1) (free b1t3c2) (free b1t2c3) (free b1t3c3) (free b1t2c4) (free b1t3c4) (free b1t2c5) (free b1t3c5) (turn r4) (ranked big r4) (restricted)

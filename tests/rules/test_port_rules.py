@@ -13,6 +13,7 @@ from pathlib import Path
 import pytest
 
 from vgp.gps.engine import plan
+from vgp.gps.lifted import plan_lifted
 from vgp.gps.search import Status
 from vgp.model.brp import brp_scenario, min_max_relocations, parse_caserta
 from vgp.model.port import PortScenario, load_port
@@ -51,6 +52,21 @@ def test_first_plan_is_min_max_relocations(cls: str, k: int) -> None:
     assert first == min_max_relocations(stacks, sc.max_height)
     states, replayed = sc.replay(steps)
     assert sc.goal_reached(states[-1]) and replayed == cost <= first
+
+
+LIFTED = [("3x3", 2), ("4x6", 1), ("5x6", 3), ("6x6", 1), ("10x10", 1)]
+
+
+@pytest.mark.parametrize(("cls", "k"), LIFTED, ids=[f"{c}-{k}" for c, k in LIFTED])
+def test_lifted_first_plan_is_min_max_relocations(cls: str, k: int) -> None:
+    """The lifted engine plays the same rules without grounding (10x10: 100 containers)."""
+    stacks = caserta(cls, k)
+    sc = brp_scenario(stacks, f"{cls}-{k}")
+    res = plan_lifted(task_from_data(DOMAIN, sc.problem()), RULES, 60)
+    assert res.status == "solved" and res.valid, res.message
+    states, cost = sc.replay([(a.name, tuple(a.args)) for a in res.plan])
+    assert sc.goal_reached(states[-1])
+    assert cost == res.cost == min_max_relocations(stacks, sc.max_height)
 
 
 def test_min_max_reference_on_a_hand_case() -> None:

@@ -170,8 +170,12 @@ E = [
      "?c is a cell (from 3:41) but 'bad' argument 1 takes a letter"),
     ("(:rule r :choice goal :candidate (on ?l ?c) :select (goal (frob ?c)))", 2, 59,
      "unknown predicate 'frob'"),
-    ("(:rules r)", 2, 1, "expected (:rule ...) or (:derived ...)"),
+    ("(:rules r)", 2, 1, "expected (:rule ...), (:derived ...) or (:lower-bound ...)"),
     ("(:rule :choice goal)", 2, 1, "expected (:rule NAME"),
+    ("(:lower-bound (dist ?x ?x))", 2, 21, "unbound variable ?x in the lower bound"),
+    ("(:lower-bound 0)\n(:lower-bound 1)", 3, 1, "a second (:lower-bound ...) (the first at 2:1)"),
+    ("(:lower-bound 0 1)", 2, 1, "expected (:lower-bound EXPR)"),
+    ("(:lower-bound (holding ?l))", 2, 15, "'holding' is a formula, not a number"),
 ]
 
 

@@ -61,6 +61,7 @@ from vgp.rules.joins import not_goal_twin as _not_goal_twin
 
 Args = tuple[str, ...]
 Key = tuple[float, ...]
+Undo = tuple[list[Atom], list[Atom]]  # the facts an action removed and added
 PROBE = 48  # fewer qualifying objects than this: scan them rather than look outward
 # Subgoals below a top-level goal beyond which a branch is given up (each is a Python frame:
 # a rule-less descent on a large board went past the interpreter's recursion limit).
@@ -234,6 +235,8 @@ class LiftedResult:
     message: str = ""
     decisions: dict[str, int] = field(default_factory=dict)
     firings: dict[str, int] = field(default_factory=dict)
+    first_cost: int | None = None  # anytime runs: the first plan's cost
+    search: dict[str, int | bool] = field(default_factory=dict)  # anytime runs: its figures
 
 
 @dataclass
@@ -257,7 +260,15 @@ class _Pool:
         return (a[self.pos] for a in self.facts)
 
 
-class _OutOfTime(Exception):
+@dataclass
+class _Want:
+    """What a descent still asks of a choice point: after its first leaf, only instances
+    that apply as they stand (alternatives one choice away), not subgoals."""
+
+    applicable_only: bool = False
+
+
+class OutOfTime(Exception):
     """The time limit passed inside a descent (one descent may enumerate for long)."""
 
 
@@ -335,6 +346,7 @@ class LiftedPlanner:
             True: LiftedState(g for g in task.goal if g not in self.state),
             False: LiftedState(g for g in task.goal_neg if g in self.state)}
         self._top: list[_Group] | None = None
+        self.trail: list[Undo] = []  # the changes of the actions applied, for rewind()
         self._goals: list[GoalAtom] = [(g, True) for g in task.goal] + [
             (g, False) for g in task.goal_neg]
 
@@ -348,7 +360,7 @@ class LiftedPlanner:
         limit = max_steps if max_steps is not None else 50 * (len(self._goals) + 10)
         try:
             status, message = self._descend(plan, limit, commit)
-        except _OutOfTime:
+        except OutOfTime:
             status, message = "timeout", "gave up at the time limit"
         finally:
             self.deadline = None  # the limit is this call's
@@ -398,14 +410,29 @@ class LiftedPlanner:
                 if self.counts.get("depth-limit"):
                     why += f" (branches cut at {MAX_DEPTH} subgoals deep)"
                 return "unsolvable", why
-            self._apply(*leaf)
+            self.trail.append(self._apply(*leaf))
             plan.append(leaf)
+
+    def rewind(self) -> None:
+        """Back to the initial state, taking back every action the descents applied."""
+        while self.trail:
+            self.undo(self.trail.pop())
 
     def _holds_goal(self, g: GoalAtom) -> bool:
         return (g[0] in self.state) == g[1]
 
     def _achieve(self, goal: GoalAtom, stack: tuple[GoalAtom, ...],
                  visited: set[GoalAtom]) -> tuple[Operator, Env] | None:
+        return next(self._achieve_all(goal, stack, visited), None)
+
+    def _achieve_all(self, goal: GoalAtom, stack: tuple[GoalAtom, ...],
+                     visited: set[GoalAtom], shallow: bool = False
+                     ) -> Iterator[tuple[Operator, Env]]:
+        """Applicable instances the descent reaches for ``goal``, in the rules' order. The
+        first is the descent's (an instance that needs subgoals and reaches none ends it,
+        as in GPS); resuming yields its alternatives, the deepest choice varied first, each
+        an instance that applies as it stands (after the first leaf, or when ``shallow``,
+        nothing is subgoaled: an alternative is one choice away from the descent's)."""
         atom, positive = goal
         groups: list[_Group] = []
         for op, eff, canon in self.achievers.get((atom[0], positive), []):
@@ -414,27 +441,25 @@ class LiftedPlanner:
                 continue
             groups.append(_Group(True, op.name, True, canon, fixed,
                                  self._static_conds[op.name]))
-        state = self.state
-        for grp, cand in self._decide(Choice.BINDINGS, groups, goal, stack):
-            op, pairs = self._ops[grp.name]
-            binding = {v: cand[c] for v, c in pairs}
-            if not self._well_typed(op, binding):
-                continue  # the joins bind by facts, which do not know the parameters' types
-            if any(binding.get(a, a) != binding.get(b, b) for a, b in op.eq) or any(
-                    binding.get(a, a) == binding.get(b, b) for a, b in op.neq):
+        want = _Want(shallow)
+        for grp, cand in self._decide(Choice.BINDINGS, groups, goal, stack, want):
+            got = self._instance(grp, cand)
+            if got is None:
                 continue
-            missing: list[GoalAtom] = [(a, True) for a in (substitute(p, binding)
-                                                           for p in op.pre) if a not in state]
-            missing += [(a, False) for a in (substitute(p, binding) for p in op.neg)
-                        if a in state]
+            op, binding = got
+            missing = self._missing(op, binding)
             if not missing:
-                return op, binding
+                want.applicable_only = True  # reached: the rest are alternatives
+                yield op, binding
+                continue
+            if want.applicable_only:
+                continue
             if goal in missing or any(m in stack for m in missing):
                 self._count("goal-loop")
                 continue
             if len(stack) >= MAX_DEPTH:
                 self._count("depth-limit")
-                return None
+                return
             sub_groups = [_Group(False, m[0][0], m[1], _goal_vars(m[0]),
                                  dict(zip(_goal_vars(m[0]), m[0][1:], strict=True)))
                           for m in missing]
@@ -443,31 +468,103 @@ class LiftedPlanner:
                 if sub in visited:
                     continue
                 visited.add(sub)
-                leaf = self._achieve(sub, below, visited)
-                if leaf is not None:
-                    return leaf
+                for leaf in self._achieve_all(sub, below, visited, want.applicable_only):
+                    want.applicable_only = True
+                    yield leaf
+            if not want.applicable_only:
+                return
+
+    def _instance(self, grp: _Group, cand: Env) -> tuple[Operator, Env] | None:
+        """The operator instance of a bindings candidate; None where its types or
+        (in)equalities rule it out (the joins bind by facts, which know no types)."""
+        op, pairs = self._ops[grp.name]
+        binding = {v: cand[c] for v, c in pairs}
+        if not self._well_typed(op, binding):
             return None
-        return None
+        if any(binding.get(a, a) != binding.get(b, b) for a, b in op.eq) or any(
+                binding.get(a, a) == binding.get(b, b) for a, b in op.neq):
+            return None
+        return op, binding
+
+    def _missing(self, op: Operator, binding: Env) -> list[GoalAtom]:
+        state = self.state
+        missing: list[GoalAtom] = [(a, True) for a in (substitute(p, binding)
+                                                       for p in op.pre) if a not in state]
+        missing += [(a, False) for a in (substitute(p, binding) for p in op.neg)
+                    if a in state]
+        return missing
+
+    def _applies(self, grp: _Group, cand: Env) -> bool:
+        got = self._instance(grp, cand)
+        return got is not None and not self._missing(*got)
+
+    def leaves(self, limit: int) -> list[tuple[Operator, Env]]:
+        """Up to ``limit`` distinct applicable instances the descent reaches from the current
+        state, in the rules' order: the first is the one the descent applies, the others its
+        alternatives (the choices of an anytime search). Empty when the goals hold or the
+        descent reaches nothing. The state must not change while they are generated."""
+        out: list[tuple[Operator, Env]] = []
+        if limit <= 0 or all(self._holds_goal(g) for g in self._goals):
+            return out
+        seen: set[tuple[str, tuple[str, ...]]] = set()
+        visited: set[GoalAtom] = set()
+        for g in self._decide_goals(self._top_groups(), None, ()):
+            if g in visited:
+                continue
+            visited.add(g)
+            for op, b in self._achieve_all(g, (), visited, bool(out)):
+                key = (op.name, tuple(b[v] for v in op.variables))
+                if key not in seen:
+                    seen.add(key)
+                    out.append((op, b))
+                    if len(out) >= limit:
+                        return out
+        return out
+
+    def goals_hold(self) -> bool:
+        return all(self._holds_goal(g) for g in self._goals)
+
+    def estimate(self, e: ast.Expr) -> float | None:
+        """The value of a closed expression (a rule file's lower bound) in the current state."""
+        view = View(cast(frozenset[int], self.state), None, (), facts=cast(Any, self.state))
+        return self.ev.value(e, {}, view)
 
     def _well_typed(self, op: Operator, binding: Env) -> bool:
         return all(t is None or binding[v] in self._objects(t) for v, t in op.params)
 
-    def _apply(self, op: Operator, binding: Env) -> None:
+    def _apply(self, op: Operator, binding: Env) -> Undo:
+        """Apply the instance; what changed, for :meth:`undo`."""
+        state = self.state
+        removed = [a for a in (substitute(p, binding) for p in op.delete) if a in state]
+        for a in removed:
+            self._set(a, False)
+        added = [a for a in (substitute(p, binding) for p in op.add) if a not in state]
+        for a in added:
+            self._set(a, True)
+        return removed, added
+
+    def undo(self, change: Undo) -> None:
+        """Take back one :meth:`_apply` (the last one not taken back)."""
+        removed, added = change
+        for a in reversed(added):
+            self._set(a, False)
+        for a in reversed(removed):
+            self._set(a, True)
+
+    def _set(self, a: Atom, present: bool) -> None:
         pending = self.ev.pending
-        for p in op.delete:
-            a = substitute(p, binding)
-            self.state.remove(a)
-            if a in self._goal_pos:
-                pending[True].add(a)
-            if a in self._goal_neg:
-                pending[False].remove(a)
-        for p in op.add:
-            a = substitute(p, binding)
+        if present:
             self.state.add(a)
             if a in self._goal_pos:
                 pending[True].remove(a)
             if a in self._goal_neg:
                 pending[False].add(a)
+        else:
+            self.state.remove(a)
+            if a in self._goal_pos:
+                pending[True].add(a)
+            if a in self._goal_neg:
+                pending[False].remove(a)
 
     def _top_groups(self) -> list[_Group]:
         if self._top is None:
@@ -492,8 +589,10 @@ class LiftedPlanner:
     # ------------------------------------------------------------ one choice point
 
     def _decide(self, choice: Choice, groups: list[_Group], current: GoalAtom | None,
-                stack: tuple[GoalAtom, ...]) -> Iterator[tuple[_Group, Env]]:
-        """The candidates of ``groups``, best first by the rules for ``choice``."""
+                stack: tuple[GoalAtom, ...], want: _Want | None = None
+                ) -> Iterator[tuple[_Group, Env]]:
+        """The candidates of ``groups``, best first by the rules for ``choice``; after the
+        first, only instances that apply now if ``want`` says so when they are asked for."""
         selects, rejects, prefers, what = self._kinds[choice]
         self._count(what)
         view = View(cast(frozenset[int], self.state), current, stack,
@@ -557,9 +656,12 @@ class LiftedPlanner:
         # Alternatives (a goal loop, a dead end below): every candidate, fully ordered.
         self._count("alternatives")
         rest: list[tuple[tuple[Key, ...], int, _Group, Env]] = []
+        only = want is not None and want.applicable_only
         for g in live:
             for cand in self._candidates(g, view):
                 if g.name == first[0].name and cand == first[1]:
+                    continue
+                if only and not self._applies(g, cand):
                     continue
                 rest.append((self._prefer_key(prefers, g, cand, current, view), len(rest),
                              g, cand))
@@ -620,7 +722,7 @@ class LiftedPlanner:
     def _count(self, what: str) -> None:
         self.counts[what] = self.counts.get(what, 0) + 1
         if self.deadline is not None and time.monotonic() > self.deadline:
-            raise _OutOfTime
+            raise OutOfTime
 
     # ------------------------------------------------------------ rules on a group
 
@@ -1230,7 +1332,7 @@ class LiftedPlanner:
         deadline = self.deadline
         for o in self.task.objects_of(self.var_types.get(v)):
             if deadline is not None and time.monotonic() > deadline:
-                raise _OutOfTime
+                raise OutOfTime
             yield from self._complete({**env, v: o}, rest)
 
     def _objects(self, type_name: str | None) -> frozenset[str]:

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 from vgp.gps.lifted import plan_lifted
+from vgp.gps.lifted_search import plan_lifted_anytime
 from vgp.gps.task import Task
 from vgp.rules.ast import RuleSet
 from vgp.solve import Outcome, Problem
@@ -35,11 +36,20 @@ def prefer_lifted(task: Task) -> bool:
 
 
 def solve_lifted(problem: Problem, rules: RuleSet | None, time_limit: float | None,
-                 commit: bool = False) -> Outcome:
-    """Plan without grounding; ``valid`` is the replay's verdict (``validated_by`` says so)."""
-    res = plan_lifted(problem.task, rules, time_limit, commit=commit)
-    extra = {"strategy": "lifted", "validated_by": "vgp replay", "steps": res.steps,
-             "decisions": res.decisions}
+                 commit: bool = False, anytime: bool = False,
+                 budget: int | None = None) -> Outcome:
+    """Plan without grounding; ``valid`` is the replay's verdict (``validated_by`` says so).
+    ``anytime``: improve the first plan by branch and bound over the rules' choices until
+    the time limit (or ``budget`` expansions)."""
+    if anytime and time_limit is not None:
+        res = plan_lifted_anytime(problem.task, rules, time_limit, max_nodes=budget)
+    else:
+        res = plan_lifted(problem.task, rules, time_limit, commit=commit)
+    extra: dict[str, object] = {"strategy": "lifted", "validated_by": "vgp replay",
+                                "steps": res.steps, "decisions": res.decisions}
+    if res.first_cost is not None:
+        extra["first_cost"] = res.first_cost
+        extra["search"] = res.search
     if rules is not None:
         extra["rule_firings"] = res.firings
     status = res.status

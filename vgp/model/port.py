@@ -327,10 +327,15 @@ class PortScenario:
         if self.restricted:
             init.append(("restricted",))
         functions: dict[FunctionKey, float] = {}
+        least: float | None = None
         for src in slots:  # every value defined, the unused diagonal too
             functions[("ship-cost", (src.pddl,))] = self.move_cost(src, None)
+            functions[("tier", (src.pddl,))] = src.tier
             for dst in slots:
-                functions[("move-cost", (src.pddl, dst.pddl))] = self.move_cost(src, dst)
+                cost = functions[("move-cost", (src.pddl, dst.pddl))] = self.move_cost(src, dst)
+                if dst != src and (least is None or cost < least):
+                    least = cost
+        functions[("least-move-cost", ())] = least if least is not None else 0
         for k, rank in enumerate(ranks, start=1):  # the retrieval order, for control rules
             functions[("rank-value", (rank,))] = k
 

@@ -215,6 +215,9 @@ class RuleSet:
     rules: list[Rule]
     var_types: dict[str, str | None]
     path: Path | None = None
+    # (:lower-bound E): never more than the cost still to pay from a state; anytime
+    # searches cut paths with it (no variables: it reads the state, the goals, the functions)
+    lower_bound: Expr | None = None
 
     def for_choice(self, choice: Choice) -> list[Rule]:
         return [r for r in self.rules if r.choice is choice]

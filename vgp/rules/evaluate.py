@@ -263,7 +263,11 @@ class Evaluator:
         key = ("v", e, bound)
         got = self._compiled.get(key)
         if got is None:
-            got = self._compiled[key] = self._val(e, bound)
+            fn = self._val(e, bound)
+            if e.fv and e.fv <= bound and not isinstance(e, ast.Number | ast.Func) \
+                    and is_static(e):
+                fn = _memoized(fn, tuple(sorted(e.fv)))
+            got = self._compiled[key] = fn
         return got  # type: ignore[return-value]
 
     def _namespace(self) -> dict[str, Any]:
@@ -599,6 +603,53 @@ class Evaluator:
                 return None
             return min(values) if kind == "minimum" else max(values)
         return aggregate
+
+
+def is_static(node: ast.Formula | ast.Expr) -> bool:
+    """Whether ``node`` reads only static facts and functions: its value depends on its free
+    variables alone (a container's priority, not a stack's height)."""
+    got = _STATIC.get(id(node))
+    if got is not None and got[0] is node:
+        return got[1]
+    if isinstance(node, ast.Atom):
+        out = node.static
+    elif isinstance(node, ast.GoalRef):
+        out = False
+    elif isinstance(node, ast.Truth | ast.Same | ast.Number | ast.Func):
+        out = True
+    elif isinstance(node, ast.Compare):
+        out = is_static(node.left) and is_static(node.right)
+    elif isinstance(node, ast.Not):
+        out = is_static(node.arg)
+    elif isinstance(node, ast.And | ast.Or | ast.Arith):
+        out = all(is_static(a) for a in node.args)
+    elif isinstance(node, ast.Exists):
+        out = is_static(node.body)
+    elif isinstance(node, ast.IfExpr):
+        out = is_static(node.cond) and is_static(node.then) and is_static(node.other)
+    elif isinstance(node, ast.Aggregate):
+        out = is_static(node.cond) and (node.expr is None or is_static(node.expr))
+    else:
+        out = False
+    _STATIC[id(node)] = (node, out)
+    return out
+
+
+_STATIC: dict[int, tuple[object, bool]] = {}  # id -> (node kept alive, verdict)
+
+
+def _memoized(fn: Val, variables: tuple[str, ...]) -> Val:
+    """``fn`` answered once per value of ``variables`` (a static expression's all)."""
+    memo: dict[tuple[str, ...], float | None] = {}
+
+    def memo_val(env: Env, view: View) -> float | None:
+        key = tuple([env[v] for v in variables])
+        try:
+            return memo[key]
+        except KeyError:
+            out = memo[key] = fn(env, view)
+            return out
+    return memo_val
 
 
 def _chain(steps: list[Gen]) -> Gen:

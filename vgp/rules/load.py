@@ -9,6 +9,7 @@ Grammar (S-expressions; ``;`` starts a comment; names are case-insensitive)::
     file     ::= (define (control-rules DOMAIN) item*)
     item     ::= (:derived (NAME typed-var*) formula-or-expr)   ; a named macro
                | (:rule NAME field*)
+               | (:lower-bound expr)     ; at most one; no free variables: see RuleSet
     field    ::= :choice goal|operator|bindings|apply
                | :candidate pattern      ; goal: (p t*) | (not (p t*)); operator: OPNAME;
                                          ; bindings/apply: (OPNAME t*) over its parameters
@@ -657,9 +658,18 @@ class _Compiler:
                              f"'{self.sig.name}'", dname)
         rules: list[Rule] = []
         seen: dict[str, Pos] = {}
+        lower: tuple[ast.Expr, Pos] | None = None
         for item in top.items[2:]:
             head = item.head() if isinstance(item, SList) else None
-            if head == ":derived":
+            if head == ":lower-bound":
+                assert isinstance(item, SList)
+                if lower is not None:
+                    raise self.error(f"a second (:lower-bound ...) (the first at "
+                                     f"{lower[1].line}:{lower[1].col})", item)
+                if len(item.items) != 2:
+                    raise self.error("expected (:lower-bound EXPR)", item)
+                lower = (self.expr(item.items[1], _Ctx({}, None, "the lower bound")), item.pos)
+            elif head == ":derived":
                 assert isinstance(item, SList)
                 self.define_derived(item)
             elif head == ":rule":
@@ -672,9 +682,10 @@ class _Compiler:
                 seen[r.name] = item.pos
                 rules.append(r)
             else:
-                raise self.error(f"expected (:rule ...) or (:derived ...), got {describe(item)}",
-                                 item)
-        return RuleSet(self.sig.name, rules, self.var_types, self.path)
+                raise self.error(f"expected (:rule ...), (:derived ...) or (:lower-bound ...), "
+                                 f"got {describe(item)}", item)
+        return RuleSet(self.sig.name, rules, self.var_types, self.path,
+                       lower[0] if lower is not None else None)
 
 
 def _unifiable(pairs: list[tuple[Term, Term]]) -> bool:
