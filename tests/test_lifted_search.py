@@ -97,6 +97,22 @@ def test_lower_bound_counts_blockers_and_never_exceeds_the_optimum() -> None:
         assert LiftedPlanner(task, RULES).estimate(RULES.lower_bound) <= optimum("3x3", k)
 
 
+def test_the_bound_follows_the_state_through_apply_and_undo() -> None:
+    # values computed from the state are memoized per state version: a change must show
+    _, task = port_task([[1, 3], [2], [5, 4]])
+    lp = LiftedPlanner(task, RULES)
+    assert RULES.lower_bound is not None
+    assert lp.estimate(RULES.lower_bound) == 1
+    aim = lp._apply(*lp.leaves(1)[0])
+    (op, b), = lp.leaves(1)
+    assert op.name == "relocate-small-restricted" and b["?sto"] == "b1c3"  # onto 4: blocks none
+    move = lp._apply(op, b)
+    assert lp.estimate(RULES.lower_bound) == 0
+    lp.undo(move)
+    assert lp.estimate(RULES.lower_bound) == 1
+    lp.undo(aim)
+
+
 @pytest.mark.parametrize(("cls", "k"), [("3x3", 1), ("4x4", 2), ("4x4", 5), ("3x5", 3)])
 def test_search_reaches_the_optimum_and_says_it_is_exhaustive(cls: str, k: int) -> None:
     sc, task = port_task(caserta(cls, k))

@@ -81,6 +81,7 @@ class LiftedState:
     def __init__(self, atoms: Iterable[Atom] = (), goals: frozenset[Atom] | None = None
                  ) -> None:
         self.atoms: set[Atom] = set()
+        self.version = 0  # counts the changes: what is computed from the state keys on it
         self.by_pred: dict[str, dict[Args, None]] = {}
         self._by_pos: dict[tuple[str, int], dict[str, dict[Args, None]]] = {}
         self._goals = goals if goals is not None else frozenset()
@@ -99,6 +100,7 @@ class LiftedState:
     def add(self, atom: Atom) -> None:
         if atom in self.atoms:
             return
+        self.version += 1
         self.atoms.add(atom)
         pred, args = atom[0], atom[1:]
         self.by_pred.setdefault(pred, {})[args] = None
@@ -113,6 +115,7 @@ class LiftedState:
     def remove(self, atom: Atom) -> None:
         if atom not in self.atoms:
             return
+        self.version += 1
         self.atoms.discard(atom)
         pred, args = atom[0], atom[1:]
         del self.by_pred[pred][args]

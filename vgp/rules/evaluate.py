@@ -264,9 +264,11 @@ class Evaluator:
         got = self._compiled.get(key)
         if got is None:
             fn = self._val(e, bound)
-            if e.fv and e.fv <= bound and not isinstance(e, ast.Number | ast.Func) \
-                    and is_static(e):
-                fn = _memoized(fn, tuple(sorted(e.fv)))
+            if e.fv <= bound and not isinstance(e, ast.Number | ast.Func):
+                if e.fv and is_static(e):
+                    fn = _memoized(fn, tuple(sorted(e.fv)))
+                elif isinstance(e, ast.Aggregate | ast.IfExpr) and not _reads_the_descent(e):
+                    fn = _memoized_per_state(fn, tuple(sorted(e.fv)))
             got = self._compiled[key] = fn
         return got  # type: ignore[return-value]
 
@@ -636,6 +638,50 @@ def is_static(node: ast.Formula | ast.Expr) -> bool:
 
 
 _STATIC: dict[int, tuple[object, bool]] = {}  # id -> (node kept alive, verdict)
+
+
+def _reads_the_descent(node: ast.Formula | ast.Expr) -> bool:
+    """Whether ``node`` reads the current goal or the goal stack (not only the state)."""
+    if isinstance(node, ast.GoalRef):
+        return node.kind in (ast.GoalKind.CURRENT, ast.GoalKind.STACK)
+    if isinstance(node, ast.Compare):
+        return _reads_the_descent(node.left) or _reads_the_descent(node.right)
+    if isinstance(node, ast.Not):
+        return _reads_the_descent(node.arg)
+    if isinstance(node, ast.And | ast.Or | ast.Arith):
+        return any(_reads_the_descent(a) for a in node.args)
+    if isinstance(node, ast.Exists):
+        return _reads_the_descent(node.body)
+    if isinstance(node, ast.IfExpr):
+        return any(_reads_the_descent(x) for x in (node.cond, node.then, node.other))
+    if isinstance(node, ast.Aggregate):
+        return _reads_the_descent(node.cond) or (
+            node.expr is not None and _reads_the_descent(node.expr))
+    return False
+
+
+def _memoized_per_state(fn: Val, variables: tuple[str, ...]) -> Val:
+    """``fn`` answered once per value of ``variables`` while the state stays the same: the
+    lifted engine's state counts its changes (``version``); other views are not memoized.
+    A decision asks for a stack's earliest retrieval once per candidate and per level."""
+    memo: dict[tuple[str, ...], float | None] = {}
+    seen: list[Any] = [None, None]  # (the state, its version) the memo is for
+
+    def memo_state_val(env: Env, view: View) -> float | None:
+        facts = view.facts
+        version = getattr(facts, "version", None)
+        if version is None:
+            return fn(env, view)
+        if seen[1] != version or seen[0] is not facts:
+            memo.clear()
+            seen[0], seen[1] = facts, version
+        key = tuple([env[v] for v in variables])
+        try:
+            return memo[key]
+        except KeyError:
+            out = memo[key] = fn(env, view)
+            return out
+    return memo_state_val
 
 
 def _memoized(fn: Val, variables: tuple[str, ...]) -> Val:
