@@ -89,12 +89,15 @@ def test_lower_bound_counts_blockers_and_never_exceeds_the_optimum() -> None:
     _, task = port_task([[1, 3], [2], [5, 4]])
     assert RULES.lower_bound is not None
     assert LiftedPlanner(task, RULES).estimate(RULES.lower_bound) == 1  # only 3 blocks
+    # 4 above 1 and 3 above 2 block; 4 is stuck too: the only other stack holds 2
     _, task = port_task([[5, 1, 4], [2, 3]])
-    assert LiftedPlanner(task, RULES).estimate(RULES.lower_bound) == 2  # 4 above 1, 3 above 2
-    for k in range(1, 41, 4):
-        stacks = caserta("3x3", k)
-        _, task = port_task(stacks)
-        assert LiftedPlanner(task, RULES).estimate(RULES.lower_bound) <= optimum("3x3", k)
+    assert LiftedPlanner(task, RULES).estimate(RULES.lower_bound) == 3
+    _, task = port_task([[5, 1, 4], [2, 3], [6]])  # ... but not with 6 to go onto
+    assert LiftedPlanner(task, RULES).estimate(RULES.lower_bound) == 2
+    for cls in ("3x3", "4x4", "5x4"):
+        for k in range(1, 41, 3):
+            _, task = port_task(caserta(cls, k))
+            assert LiftedPlanner(task, RULES).estimate(RULES.lower_bound) <= optimum(cls, k)
 
 
 def test_the_bound_follows_the_state_through_apply_and_undo() -> None:

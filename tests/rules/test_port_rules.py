@@ -8,12 +8,13 @@ test_rule_cases.py.
 
 from __future__ import annotations
 
+import random
 from pathlib import Path
 
 import pytest
 
 from vgp.gps.engine import plan
-from vgp.gps.lifted import plan_lifted
+from vgp.gps.lifted import LiftedPlanner, plan_lifted
 from vgp.gps.search import Status
 from vgp.model.brp import brp_scenario, min_max_relocations, parse_caserta
 from vgp.model.port import PortScenario, load_port
@@ -67,6 +68,34 @@ def test_lifted_first_plan_is_min_max_relocations(cls: str, k: int) -> None:
     states, cost = sc.replay([(a.name, tuple(a.args)) for a in res.plan])
     assert sc.goal_reached(states[-1])
     assert cost == res.cost == min_max_relocations(stacks, sc.max_height)
+
+
+def reference_bound(stacks: list[list[int]], max_height: int) -> int:
+    """Blockers (above a smaller priority in their stack) plus the blockers of container 1
+    that every other stack with room would make block again: in plain Python."""
+    n = sum(any(d < c for d in s[:i]) for s in stacks for i, c in enumerate(s))
+    here = next(j for j, s in enumerate(stacks) if 1 in s)
+    for c in stacks[here][stacks[here].index(1) + 1:]:
+        others = [min(s, default=10**6) for j, s in enumerate(stacks)
+                  if j != here and len(s) < max_height]
+        n += all(e < c for e in others)
+    return n
+
+
+def test_lower_bound_equals_a_plain_python_reference() -> None:
+    rng = random.Random(7)
+    assert RULES.lower_bound is not None
+    for _ in range(120):
+        width, tiers = rng.randint(2, 5), rng.randint(2, 4)
+        n = width * tiers - rng.randint(0, width)
+        order = rng.sample(range(1, n + 1), n)
+        stacks: list[list[int]] = [[] for _ in range(width)]
+        for c in order:
+            stacks[rng.choice([j for j in range(width) if len(stacks[j]) < tiers])].append(c)
+        sc = brp_scenario(stacks, "random")
+        value = LiftedPlanner(task_from_data(DOMAIN, sc.problem()), RULES).estimate(
+            RULES.lower_bound)
+        assert value == reference_bound(stacks, sc.max_height), stacks
 
 
 def test_min_max_reference_on_a_hand_case() -> None:
