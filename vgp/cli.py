@@ -168,7 +168,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="gps search: dfs (backtracking in the rules' order; default with rules) "
                    "or gbfs (greedy best-first; default without rules); lifted: rule-guided "
                    "means-ends without grounding (default with rules when grounding would "
-                   "exceed 100,000 actions: boards of 18x18 and up; no --anytime/--trace), "
+                   "exceed 100,000 actions: boards of 18x18 and up; no --trace; --anytime: "
+                   "branch and bound over the rules' choices, cut by the rule file's "
+                   "lower bound), "
                    "its plan checked by replaying it on the task instead of by "
                    "unified-planning (JSON: validated_by)")
     rules = s.add_mutually_exclusive_group()
@@ -185,9 +187,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "with rules, a first plan comes from the lifted descent before grounding "
                    "(first_plan_s in --json)")
     s.add_argument("--anytime-budget", type=_positive_int, metavar="N",
-                   help="gps: --anytime that stops after N plan rewrites (no weighted A*), so "
-                   "the plan does not depend on the machine's load when the time limit "
-                   "is not reached first")
+                   help="gps: --anytime that stops after N plan rewrites (no weighted A*; "
+                   "with --strategy lifted: N expansions), so the plan does not depend on "
+                   "the machine's load when the time limit is not reached first")
     s.add_argument("-o", "--output", metavar="PLAN", help="write the plan to PLAN")
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.set_defaults(func=cmd_solve)
