@@ -305,6 +305,8 @@ class LiftedPlanner:
         # An instance whose static precondition is false can never apply (grounding drops
         # it): the operator's static preconditions constrain its candidates from the start.
         statics = task.static_predicates()
+        static_facts = frozenset(a for a in task.init if a[0] in statics)
+        static_preds = frozenset(a[0] for a in static_facts)
         self._static_conds: dict[str, tuple[ast.Formula, ...]] = {}
         for op in task.operators:
             names = dict(self._ops[op.name][1])
@@ -317,6 +319,8 @@ class LiftedPlanner:
                 conds.append(a if positive else ast.Not(a, a.fv))
             self._static_conds[op.name] = tuple(conds)
             canon = tuple(names.values())
+            if not _may_apply(op, statics, static_facts, static_preds):
+                continue  # never a candidate (a port without returns has no return actions)
             for p, positive in [(p, True) for p in op.add] + [(p, False) for p in op.delete]:
                 eff = tuple(_op_var(op.name, t) if is_var(t) else t for t in p[1:])
                 self.achievers.setdefault((p[0], positive), []).append((op, eff, canon))
@@ -1393,6 +1397,19 @@ def plan_lifted(task: Task, rules: RuleSet | None, time_limit: float | None = No
 
 
 # ---------------------------------------------------------------- helpers
+
+
+def _may_apply(op: Operator, statics: frozenset[str], facts: frozenset[Atom],
+               preds: frozenset[str]) -> bool:
+    """False when a static precondition rules out every instance of ``op``: a ground one
+    that fails, or a positive one over a predicate without facts (``preds`` have some), as
+    grounding finds."""
+    for p in op.pre:
+        if p[0] in statics and (p[0] not in preds or (
+                not any(is_var(t) for t in p[1:]) and p not in facts)):
+            return False
+    return not any(p[0] in statics and not any(is_var(t) for t in p[1:]) and p in facts
+                   for p in op.neg)
 
 
 def _op_var(op: str, v: str) -> str:
