@@ -217,3 +217,19 @@ def test_anytime_budget_gives_the_same_plan_twice(capsys: pytest.CaptureFixture[
     with pytest.raises(SystemExit) as bad:
         run(capsys, "solve", DEMO, "--anytime-budget", "0")
     assert bad.value.code == 2 and "--anytime-budget" in capsys.readouterr().err
+
+
+def test_port_anytime_is_the_lifted_branch_and_bound(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    # port.rules declares a lower bound: --anytime takes the lifted search, which proves
+    # this small bay's optimum (data3-3-9: 7 relocations; min-max takes 8)
+    bay = tmp_path / "bay.yaml"
+    code, _, _ = run(capsys, "import-brp", str(ROOT / "benchmarks/caserta/3x3/data3-3-9.dat"),
+                     "-o", str(bay))
+    assert code == 0
+    code, out, _ = run(capsys, "solve", str(bay), "--anytime-budget", "500", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["valid"] and d["strategy"] == "lifted"
+    assert d["validated_by"] == "vgp replay"
+    assert d["search"]["exhausted"] and (d["cost"], d["first_cost"]) == (7, 8)

@@ -46,17 +46,20 @@ def cmd_solve(args: argparse.Namespace) -> int:
             policy = RulePolicy(load_rules(rules_path, problem.domain_path), trace=args.trace)
     # Rules steer the depth-first regime; without them greedy best-first is the default.
     strategy = args.strategy or ("dfs" if policy is not None else "gbfs")
+    anytime = args.anytime or args.anytime_budget is not None
+    # Lifted: when asked, when grounding would be too large, or for an anytime run whose
+    # rules declare a lower bound (the lifted branch and bound is what cuts with it).
     if args.planner == "gps" and (args.strategy == "lifted" or (
-            args.strategy is None and policy is not None and _too_big_to_ground(problem))):
+            args.strategy is None and policy is not None and (
+                _too_big_to_ground(problem)
+                or (anytime and policy.rules.lower_bound is not None)))):
         from vgp.gps.lifted_solve import solve_lifted
 
         out = solve_lifted(problem, policy.rules if policy else None, args.time_limit,
-                           anytime=args.anytime or args.anytime_budget is not None,
-                           budget=args.anytime_budget)
+                           anytime=anytime, budget=args.anytime_budget)
     else:
-        out = solve(problem, args.planner, args.time_limit, strategy,
-                    anytime=args.anytime or args.anytime_budget is not None, policy=policy,
-                    anytime_budget=args.anytime_budget)
+        out = solve(problem, args.planner, args.time_limit, strategy, anytime=anytime,
+                    policy=policy, anytime_budget=args.anytime_budget)
     if out.valid:  # lifted plans say "vgp replay"; the others went through unified-planning
         out.extra.setdefault("validated_by", "unified-planning")
     if policy is not None:
@@ -185,7 +188,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="gps: keep improving the first plan until the time limit (local "
                    "search on the plan, probes at the rules' 2nd/3rd choices, weighted A*); "
                    "with rules, a first plan comes from the lifted descent before grounding "
-                   "(first_plan_s in --json)")
+                   "(first_plan_s in --json); with rules that declare a (:lower-bound ...) "
+                   "(the port's), the lifted branch and bound instead (--strategy lifted)")
     s.add_argument("--anytime-budget", type=_positive_int, metavar="N",
                    help="gps: --anytime that stops after N plan rewrites (no weighted A*; "
                    "with --strategy lifted: N expansions), so the plan does not depend on "
