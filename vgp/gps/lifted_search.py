@@ -117,6 +117,7 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step], cost: int,
     stats = SearchStats()
     best_plan, best = list(plan), cost
     known: dict[frozenset[Atom], _Children] = {}
+    bounds: dict[frozenset[Atom], float | None] = {}  # the bound per state met, for relevels
 
     def step_cost(op: Operator, b: Env) -> int:
         return task.action_cost(op, b) if task.has_costs else 1
@@ -193,7 +194,10 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step], cost: int,
                     continue
                 seen[key] = (g, left)
                 if bound is not None:
-                    lb = lp.estimate(bound)
+                    if key in bounds:
+                        lb = bounds[key]
+                    else:
+                        lb = bounds[key] = lp.estimate(bound)
                     if lb is not None and g + lb >= best:
                         stats.cut_by_bound += 1
                         continue
