@@ -168,8 +168,8 @@ def test_search_without_rules_or_bound_improves_or_keeps_the_plan() -> None:
 
 
 def test_operators_that_no_instance_of_can_apply_are_never_candidates() -> None:
-    # a restricted bay: (not (restricted)) fails, and nothing is to return or to insert
+    # a restricted bay: (not (restricted)) fails, nothing is to return or to insert, and
+    # there is no large container
     _, task = port_task([[1, 3], [2]])
     names = {op.name for op, _, _ in LiftedPlanner(task, RULES).achievers[("free", True)]}
-    assert names == {"relocate-small-restricted", "relocate-large-restricted",
-                     "retrieve-small", "retrieve-large"}
+    assert names == {"relocate-small-restricted", "retrieve-small"}

@@ -93,8 +93,10 @@ def test_lower_bound_equals_a_plain_python_reference() -> None:
         for c in order:
             stacks[rng.choice([j for j in range(width) if len(stacks[j]) < tiers])].append(c)
         sc = brp_scenario(stacks, "random")
-        value = LiftedPlanner(task_from_data(DOMAIN, sc.problem()), RULES).estimate(
-            RULES.lower_bound)
+        lp = LiftedPlanner(task_from_data(DOMAIN, sc.problem()), RULES)
+        assert lp.lower_bound is not None and lp.lower_bound != RULES.lower_bound
+        value = lp.estimate(lp.lower_bound)  # specialised: no large containers here
+        assert value == lp.estimate(RULES.lower_bound)
         assert value == reference_bound(stacks, sc.max_height), stacks
 
 

@@ -58,6 +58,7 @@ from vgp.rules.ast import Action as RuleAction
 from vgp.rules.ast import Choice, Rule, RuleSet
 from vgp.rules.evaluate import Env, Evaluator, GoalAtom, View, match
 from vgp.rules.joins import not_goal_twin as _not_goal_twin
+from vgp.rules.simplify import rule_without, without
 
 Args = tuple[str, ...]
 Key = tuple[float, ...]
@@ -281,6 +282,7 @@ class LiftedPlanner:
     def __init__(self, task: Task, rules: RuleSet | None) -> None:
         self.task = task
         self.rules = rules.rules if rules is not None else []
+        self.lower_bound = rules.lower_bound if rules is not None else None
         self.functions: Mapping[tuple[str, tuple[str, ...]], float] = task.functions
         self.nearest: Callable[[str, str], Iterator[tuple[str, float]]] | None = getattr(
             task.functions, "nearest", None)
@@ -319,11 +321,20 @@ class LiftedPlanner:
                 conds.append(a if positive else ast.Not(a, a.fv))
             self._static_conds[op.name] = tuple(conds)
             canon = tuple(names.values())
-            if not _may_apply(op, statics, static_facts, static_preds):
-                continue  # never a candidate (a port without returns has no return actions)
+            if not _may_apply(op, statics, static_facts, static_preds) or any(
+                    t is not None and not task.objects_of(t) for _, t in op.params):
+                continue  # never a candidate (a bay without large containers moves none)
             for p, positive in [(p, True) for p in op.add] + [(p, False) for p in op.delete]:
                 eff = tuple(_op_var(op.name, t) if is_var(t) else t for t in p[1:])
                 self.achievers.setdefault((p[0], positive), []).append((op, eff, canon))
+        # What can never hold here (no facts, and no operator left adds it) folds away.
+        added = {p[0] for ops in self.achievers.values() for op, _, _ in ops for p in op.add}
+        present = {a[0] for a in task.init}
+        never = frozenset(p for p in self.pred_types
+                          if p not in statics and p not in added and p not in present)
+        self.rules = [rule_without(r, never) for r in self.rules]
+        if self.lower_bound is not None:
+            self.lower_bound = without(self.lower_bound, never)
         self.firings: dict[str, int] = {r.name: 0 for r in self.rules}
         # Per choice point: its select, reject and prefer rules, in file order, and its name.
         self._kinds = {c: ([r for r in self.rules if r.choice is c

@@ -85,7 +85,7 @@ def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
         ops = {op.name: op for op in task.operators}
         steps = [(ops[a.name], dict(zip(ops[a.name].variables, a.args, strict=True)))
                  for a in res.plan]
-        bound = rules.lower_bound if rules is not None else None
+        bound = lp.lower_bound  # the rule file's, specialised to the task
         better, cost, stats = discrepancy_search(lp, steps, res.cost, bound, deadline,
                                                  max_discrepancies, max_nodes)
     res.search = stats.as_dict()
