@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum
 from pathlib import Path
+from typing import Any
 
 from vgp.errors import InputError
 from vgp.rules.sexp import Pos
@@ -163,6 +164,21 @@ class Aggregate:
 
 
 Expr = Number | Func | Arith | IfExpr | Aggregate
+
+
+def _cached_hash(self: Any) -> int:
+    """A node's hash, computed once: nodes key the compiled-closure caches, and a frozen
+    dataclass would otherwise hash its whole subtree at every lookup."""
+    got: int | None = self.__dict__.get("_hash")
+    if got is None:
+        got = hash((type(self).__name__, *(getattr(self, f) for f in self.__dataclass_fields__)))
+        object.__setattr__(self, "_hash", got)
+    return got
+
+
+for _node in (Truth, Atom, GoalRef, Same, Compare, Not, And, Or, Exists,
+              Number, Func, Arith, IfExpr, Aggregate):
+    _node.__hash__ = _cached_hash  # type: ignore[method-assign]
 
 
 # ---------------------------------------------------------------- rules
