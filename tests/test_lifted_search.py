@@ -173,3 +173,18 @@ def test_operators_that_no_instance_of_can_apply_are_never_candidates() -> None:
     _, task = port_task([[1, 3], [2]])
     names = {op.name for op, _, _ in LiftedPlanner(task, RULES).achievers[("free", True)]}
     assert names == {"relocate-small-restricted", "retrieve-small"}
+
+
+def test_a_deadline_inside_the_first_expansion_ends_the_search_cleanly() -> None:
+    _, task = port_task(caserta("5x6", 1))
+    lp = LiftedPlanner(task, RULES)
+    first = lp.solve(10)
+    lp.rewind()
+    ops = {o.name: o for o in task.operators}
+    steps = [(ops[a.name], dict(zip(ops[a.name].variables, a.args, strict=True)))
+             for a in first.plan]
+    # the deadline has passed: the root's children are cut short inside the descent
+    plan, cost, stats = discrepancy_search(lp, steps, first.cost or 0, lp.lower_bound,
+                                           time.monotonic() - 1)
+    assert (cost, stats.nodes, stats.levels) == (first.cost, 0, 0) and plan == steps
+    assert lp.state.atoms == set(task.init)

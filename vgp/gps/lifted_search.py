@@ -156,10 +156,11 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step], cost: int,
         nonlocal best_plan, best
         skipped = False
         seen: dict[frozenset[Atom], tuple[int, int]] = {}
-        kids, more = children(frozenset(facts), d + 2)
-        frames = [_Frame(kids, more, d, 0)]
+        frames: list[_Frame] = []
         path: list[Step] = []
         try:
+            kids, more = children(frozenset(facts), d + 2)
+            frames.append(_Frame(kids, more, d, 0))
             while frames:
                 if time.monotonic() > deadline or (
                         max_nodes is not None and stats.nodes >= max_nodes):
