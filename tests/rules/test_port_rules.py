@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from vgp.errors import InputError
 from vgp.gps.engine import plan
 from vgp.gps.lifted import LiftedPlanner, plan_lifted
 from vgp.gps.search import Status
@@ -183,3 +184,23 @@ def test_or_branches_are_typed_each_on_its_own() -> None:
     with pytest.raises(InputError, match="can never fire"):
         load_rules_text("(define (control-rules port) " + ok
                         + "(exists (?c - large) (or (small-at ?c ?p) (to-return ?p)))))", sig)
+
+
+def test_the_testing_helper_reads_the_bound_of_a_hand_built_bay() -> None:
+    """vgp.rules.testing.lower_bound on a small bay written out as atoms: the ground
+    evaluator gives the value the lifted engine uses."""
+    from vgp.rules.testing import lower_bound
+
+    sc = brp_scenario([[1, 3], [2]], "hand")
+    data = sc.problem()
+    state = " ".join(f"({' '.join(a)})" for a in data.init)
+    goals = " ".join(f"({' '.join(a)})" for a in data.goal)
+    value = lower_bound(RULES, DOMAIN, state=state, goals=goals,
+                        functions={(k[0], k[1]): v for k, v in data.functions.items()})
+    # 3 covers 1 (a move), and the only other stack holds 2: it blocks there again (another)
+    assert value == 2
+    lp = LiftedPlanner(task_from_data(DOMAIN, data), RULES)
+    assert RULES.lower_bound is not None and lp.estimate(RULES.lower_bound) == value
+    with pytest.raises(InputError, match="no \\(:lower-bound"):
+        lower_bound(ROOT / "domains" / "mixed_pieces.rules", domain_file("mixed_pieces"),
+                    state="(hand-empty)")

@@ -36,6 +36,7 @@ from vgp.gps.ground import GroundAction, GroundTask
 from vgp.gps.policy import Context, Goal
 from vgp.gps.task import Task
 from vgp.rules.ast import Choice, RuleSet
+from vgp.rules.evaluate import Evaluator, View
 from vgp.rules.load import Signature, domain_signature, load_rules
 from vgp.rules.policy import RulePolicy, goal_text
 from vgp.rules.sexp import Num, SList, Sym, describe, read
@@ -190,19 +191,25 @@ def _functions(
     return _Functions(values, None)
 
 
-def decide(
-    rules: RuleSet, domain: str | Path, choice: Choice | str, *,
-    state: AtomText, candidates: Sequence[str], goals: AtomText | None = None,
-    goal: str | None = None, stack: AtomText | None = None,
-    objects: Mapping[str, Any] | None = None,
-    functions: Mapping[Any, float] | Callable[[str, tuple[str, ...]], float | None] | None = None,
-    symmetric: Iterable[str] = (),
-) -> RuleOutcome:
-    """Run the rules of ``rules`` for one choice on a hand-built state.
+@dataclass
+class _Built:
+    """A hand-built world: the ground task the rules are asked about and its ids."""
 
-    ``goal`` is the goal being decided for (for goal choices: the parent goal, pushed on the
-    stack); ``stack`` the goals above it, outermost first."""
-    choice = Choice(choice) if isinstance(choice, str) else choice
+    gt: GroundTask
+    state_ids: frozenset[int]
+    fid: Callable[[tuple[str, ...]], int]
+    stack_atoms: list[tuple[tuple[str, ...], bool]]
+    current: list[tuple[tuple[str, ...], bool]]
+    cand_atoms: list[tuple[tuple[str, ...], bool]]
+
+
+def _build(
+    domain: str | Path, choice: Choice | None, state: AtomText, candidates: Sequence[str],
+    goals: AtomText | None, goal: str | None, stack: AtomText | None,
+    objects: Mapping[str, Any] | None,
+    functions: Mapping[Any, float] | Callable[[str, tuple[str, ...]], float | None] | None,
+    symmetric: Iterable[str],
+) -> _Built:
     from vgp.gps.from_up import task_from_up
     from vgp.pddl import parse_domain
 
@@ -223,7 +230,7 @@ def decide(
         for c in candidates:
             if c not in sig.operators:
                 raise InputError(f"candidates: unknown operator '{c}'")
-    else:
+    elif choice is not None:
         cand_atoms = _atoms(list(candidates), "candidates")
         for a, positive in cand_atoms:
             if choice is Choice.GOAL:
@@ -273,13 +280,32 @@ def decide(
     gt = GroundTask(task, facts, fact_id, actions, state_ids,
                     frozenset(fid(a) for a, p in goal_atoms if p),
                     frozenset(fid(a) for a, p in goal_atoms if not p))
+    return _Built(gt, state_ids, fid, stack_atoms, current, cand_atoms)
+
+
+def decide(
+    rules: RuleSet, domain: str | Path, choice: Choice | str, *,
+    state: AtomText, candidates: Sequence[str], goals: AtomText | None = None,
+    goal: str | None = None, stack: AtomText | None = None,
+    objects: Mapping[str, Any] | None = None,
+    functions: Mapping[Any, float] | Callable[[str, tuple[str, ...]], float | None] | None = None,
+    symmetric: Iterable[str] = (),
+) -> RuleOutcome:
+    """Run the rules of ``rules`` for one choice on a hand-built state.
+
+    ``goal`` is the goal being decided for (for goal choices: the parent goal, pushed on the
+    stack); ``stack`` the goals above it, outermost first."""
+    choice = Choice(choice) if isinstance(choice, str) else choice
+    w = _build(domain, choice, state, candidates, goals, goal, stack, objects, functions,
+               symmetric)
+    gt, state_ids, fid, cand_atoms = w.gt, w.state_ids, w.fid, w.cand_atoms
 
     def goal_id(entry: tuple[tuple[str, ...], bool]) -> Goal:
         f = fid(entry[0])
         return f if entry[1] else -(f + 1)
 
-    stack_ids = [goal_id(e) for e in stack_atoms]
-    current_id = goal_id(current[0]) if current else None
+    stack_ids = [goal_id(e) for e in w.stack_atoms]
+    current_id = goal_id(w.current[0]) if w.current else None
     policy = RulePolicy(rules, fallback=GivenOrder())
     if choice is Choice.GOAL:
         ctx = Context(gt, state_ids, None, tuple(stack_ids + ([current_id] if current_id is not
@@ -304,6 +330,26 @@ def decide(
         raise InputError("candidates: an apply choice is about one action")
     verdict = policy.decide_apply(ctx, current_id, 0)
     return _outcome(policy, texts_a, texts_a if verdict else [], verdict)
+
+
+def lower_bound(
+    rules: str | Path | RuleSet, domain: str | Path, *, state: AtomText,
+    goals: AtomText | None = None, objects: Mapping[str, Any] | None = None,
+    functions: Mapping[Any, float] | Callable[[str, tuple[str, ...]], float | None] | None = None,
+    symmetric: Iterable[str] = (),
+) -> float | None:
+    """The value of the rule file's ``(:lower-bound E)`` on a hand-built state (None where
+    it is undefined). A bound must never exceed what the rest of a plan costs: compare it
+    with states whose cost you know::
+
+        assert lower_bound("domains/port.rules", "domains/port.pddl",
+                           state="...", goals="...", functions={...}) <= known_cost
+    """
+    rs = rules if isinstance(rules, RuleSet) else load_rules(rules, domain)
+    if rs.lower_bound is None:
+        raise InputError("the rule file declares no (:lower-bound ...)", rs.path)
+    w = _build(domain, None, state, (), goals, None, None, objects, functions, symmetric)
+    return Evaluator(w.gt, rs.var_types).value(rs.lower_bound, {}, View(w.state_ids))
 
 
 def _outcome(policy: RulePolicy, before: list[str], after: list[str],
