@@ -17,7 +17,7 @@ from vgp.model.mixed_pieces import CellDistances, cell_name, generate
 from vgp.model.plan import Action
 from vgp.rules import RulePolicy, ast, load_rules
 from vgp.rules.ast import RuleSet
-from vgp.solve import load, task_from_data
+from vgp.solve import domain_file, load, task_from_data
 
 ROOT = Path(__file__).resolve().parent.parent
 MIXED = ROOT / "domains/mixed_pieces.pddl"
@@ -111,6 +111,22 @@ def test_ground_size_picks_lifted_for_large_boards() -> None:
     assert math.isclose(ground_size(large), 400 * 400 + 2 * 400 * 4)
     port = load([str(ROOT / "problems/port/small.yaml")]).task
     assert not prefer_lifted(port)  # static stack geometry: grounding prunes, stays ground
+
+
+def test_ground_size_counts_what_static_preconditions_fix() -> None:
+    # a restricted bay of S stacks, T tiers: relocations are (container, from, to), the cell
+    # over, the base and the stacks fixed by the static geometry
+    from vgp.model.brp import brp_scenario
+
+    port = domain_file("port")
+    for stacks, tiers in ((3, 3), (10, 10)):
+        sc = brp_scenario([list(range(k * tiers + 1, (k + 1) * tiers + 1))
+                           for k in range(stacks)], "bay")
+        task = task_from_data(port, sc.problem())
+        n, slots = stacks * tiers, stacks * (tiers + 2)
+        relocations = n * slots * slots
+        assert relocations < ground_size(task) < 1.3 * relocations
+        assert prefer_lifted(task) == (stacks == 10)
 
 
 def test_cli_lifted_says_how_it_validated(capsys: pytest.CaptureFixture[str]) -> None:

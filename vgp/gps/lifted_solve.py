@@ -8,27 +8,63 @@ import math
 
 from vgp.gps.lifted import plan_lifted
 from vgp.gps.lifted_search import plan_lifted_anytime
-from vgp.gps.task import Task
+from vgp.gps.task import Task, is_var
 from vgp.rules.ast import RuleSet
 from vgp.solve import Outcome, Problem
 
-# Estimated ground actions above which `vgp solve` with rules and no --strategy goes lifted:
+# Estimated ground actions above which `vgp solve` with rules and no --strategy goes lifted
+# (grounding costs about 35 us an action, boards and bays alike):
 # the ground engine takes 5.6 s on a 20x20 board (160,000 arm moves), the lifted one 0.2 s.
 LIFTED_ABOVE = 100_000
 
 
 def ground_size(task: Task) -> int:
-    """A lower bound on the grounding's size that is exact where it matters: the actions of
-    operators without static preconditions, each the product of its parameters' domain sizes
-    (a board's arm moves: every pair of cells). Operators with static preconditions (a port's
-    stack geometry) are left out: those prune too much to estimate without grounding."""
+    """An estimate of the grounding's size: per operator, the product of its parameters'
+    domain sizes, where a parameter that a static precondition fixes given another one
+    counts once (``(below ?from ?over)``: one cell over each cell; ``(stack-of ?p ?s)``: one
+    stack per slot), and none for an operator a static precondition rules out. Exact for a
+    board's arm moves (every pair of cells); on a 10x10 bay it counts the 1.4 million
+    relocations (container, from, to) that grounding builds."""
     statics = task.static_predicates()
+    facts: dict[str, set[tuple[str, ...]]] = {}
+    for a in task.init:
+        if a[0] in statics:
+            facts.setdefault(a[0], set()).add(a[1:])
+    functional: dict[tuple[str, int, int], bool] = {}
+
+    def fixes(pred: str, i: int, j: int) -> bool:  # each value at i has one value at j
+        key = (pred, i, j)
+        if key not in functional:
+            seen: dict[str, str] = {}
+            functional[key] = all(seen.setdefault(args[i], args[j]) == args[j]
+                                  for args in facts.get(pred, ()))
+        return functional[key]
+
     total = 0
     for op in task.operators:
-        if any(p[0] in statics for p in op.pre):
+        if any(p[0] in statics and (p[0] not in facts or (
+                not any(is_var(t) for t in p[1:]) and p[1:] not in facts[p[0]]))
+               for p in op.pre) or any(
+                p[0] in statics and not any(is_var(t) for t in p[1:])
+                and p[1:] in facts.get(p[0], ()) for p in op.neg):
             continue
-        total += math.prod(len(task.objects_of(t)) for _, t in op.params)
+        by: dict[str, str] = {}  # parameter -> the one that fixes it
+        size = {v: len(task.objects_of(t)) for v, t in op.params}
+        edges = [(x, y) for p in op.pre if p[0] in statics
+                 for i, x in enumerate(p[1:]) for j, y in enumerate(p[1:])
+                 if i != j and is_var(x) and is_var(y) and fixes(p[0], i, j)]
+        # fix the larger domains first: (below ?base ?to) leaves the slot free, not the cell
+        for x, y in sorted(edges, key=lambda e: -size.get(e[1], 0)):
+            if y not in by and _root(by, x) != y:
+                by[y] = x
+        total += math.prod(n for v, n in size.items() if v not in by)
     return total
+
+
+def _root(by: dict[str, str], v: str) -> str:
+    while v in by:
+        v = by[v]
+    return v
 
 
 def prefer_lifted(task: Task) -> bool:
