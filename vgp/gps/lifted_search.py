@@ -18,6 +18,7 @@ the clock only decides where the search stops.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -40,6 +41,7 @@ class SearchStats:
     cut_by_bound: int = 0
     cut_as_seen: int = 0
     exhausted: bool = False  # a level ended with nothing skipped: no cheaper plan remains
+    first_cost: int | None = None  # of the first plan the search found (level 0: the rules')
 
     def as_dict(self) -> dict[str, int | bool]:
         return {"nodes": self.nodes, "levels": self.levels, "improved": self.improved,
@@ -70,52 +72,51 @@ class _Stop(Exception):
 def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
                         max_discrepancies: int | None = None,
                         max_nodes: int | None = None) -> LiftedResult:
-    """The lifted descent's first plan, then :func:`discrepancy_search` until
-    ``time_limit`` (seconds, the first plan's time included) or ``max_nodes`` expansions;
-    the plan is replayed."""
+    """:func:`discrepancy_search` from the rules' first plan (level 0: the lifted descent's
+    choices) until ``time_limit`` seconds or ``max_nodes`` expansions; the plan is
+    replayed. The first plan is the search's first dive, so its states' alternatives are
+    generated once."""
     start = time.monotonic()
-    deadline = start + time_limit
     with gc_paused():
         lp = LiftedPlanner(task, rules)
-        res = lp.solve(time_limit)
-        if res.status != "solved" or res.cost is None:
-            return res
-        res.first_cost = res.cost
-        lp.rewind()
-        ops = {op.name: op for op in task.operators}
-        steps = [(ops[a.name], dict(zip(ops[a.name].variables, a.args, strict=True)))
-                 for a in res.plan]
-        bound = lp.lower_bound  # the rule file's, specialised to the task
-        better, cost, stats = discrepancy_search(lp, steps, res.cost, bound, deadline,
-                                                 max_discrepancies, max_nodes)
-    res.search = stats.as_dict()
-    if cost < res.cost:
-        actions = [Action(op.name, tuple(b[v] for v in op.variables)) for op, b in better]
+        steps, cost, stats = discrepancy_search(lp, None, None, lp.lower_bound,
+                                                start + time_limit, max_discrepancies,
+                                                max_nodes)
+    res = LiftedResult("timeout", [], None, 0.0, decisions=dict(lp.counts),
+                       firings=dict(lp.firings), first_cost=stats.first_cost,
+                       search=stats.as_dict())
+    if cost is None:
+        res.message = ("no plan among the rules' choices" if stats.exhausted
+                       else "no plan within the limit")
+        res.status = "unsolvable" if stats.exhausted else "timeout"
+    else:
+        actions = [Action(op.name, tuple(b[v] for v in op.variables)) for op, b in steps]
         ok, replayed, why = replay(task, actions)
+        res.plan, res.cost, res.steps, res.valid = actions, cost, len(actions), ok
+        res.status = "solved"
         if not ok or replayed != cost:
             res.status, res.valid = "error", False
-            res.message = f"replay of the improved plan: {why or f'cost {replayed} != {cost}'}"
-        else:
-            res.plan, res.cost, res.steps = actions, cost, len(actions)
-    res.decisions = dict(lp.counts)
-    res.firings = dict(lp.firings)
+            res.message = f"replay: {why or f'cost {replayed} != {cost}'}"
     res.time_s = time.monotonic() - start
     return res
 
 
-def discrepancy_search(lp: LiftedPlanner, plan: list[Step], cost: int,
+def discrepancy_search(lp: LiftedPlanner, plan: list[Step] | None, cost: int | None,
                        bound: ast.Expr | None, deadline: float,
                        max_discrepancies: int | None = None, max_nodes: int | None = None
-                       ) -> tuple[list[Step], int, SearchStats]:
+                       ) -> tuple[list[Step], int | None, SearchStats]:
     """A plan cheaper than ``plan`` (of ``cost``) if the search finds one by ``deadline``
     (or within ``max_nodes`` expansions: then the result does not depend on the clock if
-    the deadline is not reached first); the planner must stand at the initial state, and
-    is left there."""
+    the deadline is not reached first); without a plan, level 0 (the rules' own choices)
+    finds the first. The planner must stand at the initial state, and is left there."""
     task = lp.task
     statics = task.static_predicates()
     facts: set[Atom] = {a for a in lp.state.atoms if a[0] not in statics}
     stats = SearchStats()
-    best_plan, best = list(plan), cost
+    best_plan = list(plan or [])
+    best: float = cost if cost is not None else math.inf
+    # as the lifted descent's step limit: a path this long is given up
+    max_depth = 50 * (len(task.goal) + len(task.goal_neg) + 10)
     known: dict[frozenset[Atom], _Children] = {}
     bounds: dict[frozenset[Atom], float | None] = {}  # the bound per state met, for relevels
 
@@ -159,7 +160,7 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step], cost: int,
         frames: list[_Frame] = []
         path: list[Step] = []
         try:
-            kids, more = children(frozenset(facts), d + 2)
+            kids, more = children(frozenset(facts), max(d + 2, 3))
             frames.append(_Frame(kids, more, d, 0))
             while frames:
                 if time.monotonic() > deadline or (
@@ -185,8 +186,14 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step], cost: int,
                 path.append(step)
                 frames.append(_Frame([], False, left, g, rec))  # popped with its undo
                 if lp.goals_hold():
+                    if stats.first_cost is None:
+                        stats.first_cost = g
+                    else:
+                        stats.improved += 1
                     best_plan, best = list(path), g
-                    stats.improved += 1
+                    continue
+                if len(path) >= max_depth:
+                    skipped = True  # not exhaustive
                     continue
                 key = frozenset(facts)
                 prev = seen.get(key)
@@ -194,7 +201,7 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step], cost: int,
                     stats.cut_as_seen += 1
                     continue
                 seen[key] = (g, left)
-                if bound is not None:
+                if bound is not None and best < math.inf:
                     if key in bounds:
                         lb = bounds[key]
                     else:
@@ -203,7 +210,9 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step], cost: int,
                         stats.cut_by_bound += 1
                         continue
                 stats.nodes += 1
-                frames[-1].children, frames[-1].more = children(key, left + 2)
+                # a level asks for one more child than it may take, to know if it skipped
+                # any; at least three, so that levels 0 and 1 generate a state's once
+                frames[-1].children, frames[-1].more = children(key, max(left + 2, 3))
         except (_Stop, OutOfTime):
             for f in reversed(frames):
                 if f.undo is not None:
@@ -214,7 +223,7 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step], cost: int,
     saved = lp.deadline
     lp.deadline = deadline
     try:
-        d = 1
+        d = 0 if plan is None else 1
         while max_discrepancies is None or d <= max_discrepancies:
             if not level(d):
                 stats.exhausted = True
@@ -226,4 +235,4 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step], cost: int,
         pass
     finally:
         lp.deadline = saved
-    return best_plan, best, stats
+    return best_plan, (None if best == math.inf else int(best)), stats
