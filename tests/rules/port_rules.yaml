@@ -129,6 +129,12 @@ cases:
     goal: (on-ship big)
     candidates: [(return-large big b1t2c2 b1t2c3 b1t3c2 b1t3c3), (return-large big b1t2c1 b1t2c2 b1t3c1 b1t3c2)]
     expect: {kept: [(return-large big b1t2c1 b1t2c2 b1t3c1 b1t3c2)]}
+  - rule: aim-first
+    name: "the aim before the blocker's own cover"
+    state: (small-at c1 b1t1c1) (in-port c1) (small-at c4 b1t2c1) (in-port c4) (small-at c5 b1t3c1) (in-port c5) (small-at c2 b1t1c2) (in-port c2) (free b1t4c1) (free b1t2c2) (free b1t3c2) (free b1t4c2) (turn r1) (restricted)
+    goal: (free b1t2c1)
+    candidates: [(free b1t3c1), (target-stack b1c1)]
+    expect: {order: [(target-stack b1c1), (free b1t3c1)]}
   - rule: aim-small-where-it-is
     name: "the target where it stands"
     state: (small-at c1 b1t1c1) (in-port c1) (small-at c4 b1t2c1) (in-port c4) (small-at c2 b1t1c2) (in-port c2) (small-at c5 b1t1c3) (in-port c5) (free b1t3c1) (free b1t2c2) (free b1t3c2) (free b1t2c3) (free b1t3c3) (free b1t1c4) (free b1t2c4) (free b1t3c4) (free b1t1c5) (free b1t2c5) (free b1t3c5) (turn r1) (restricted)

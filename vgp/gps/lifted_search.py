@@ -112,7 +112,7 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step] | None, cost: int | N
     task = lp.task
     statics = task.static_predicates()
     facts: set[Atom] = {a for a in lp.state.atoms if a[0] not in statics}
-    stats = SearchStats()
+    stats = SearchStats(first_cost=cost)
     best_plan = list(plan or [])
     best: float = cost if cost is not None else math.inf
     # as the lifted descent's step limit: a path this long is given up
