@@ -233,3 +233,20 @@ def test_port_anytime_is_the_lifted_branch_and_bound(
     assert code == 0 and d["valid"] and d["strategy"] == "lifted"
     assert d["validated_by"] == "vgp replay"
     assert d["search"]["exhausted"] and (d["cost"], d["first_cost"]) == (7, 8)
+
+
+def test_port_anytime_falls_back_to_the_ground_search(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    # a general port (a return, an arrival, a large container) on which the lifted descent
+    # finds no plan: --anytime still solves it, with the ground engine
+    port = tmp_path / "port.yaml"
+    code, _, _ = run(capsys, "generate", "port", "--seed", "13", "--depth", "1", "--width", "3",
+                     "--max-height", "3", "--in-port", "5", "--on-ship", "1", "--large", "1",
+                     "--returns", "1", "--retrievals", "2", "--cost", "relocations",
+                     "--restricted", "-o", str(port))
+    assert code == 0
+    code, out, _ = run(capsys, "solve", str(port), "--anytime", "--time-limit", "8", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["status"] == "solved" and d["valid"]
+    assert d["strategy"] == "dfs" and "no plan" in d["lifted"]

@@ -49,14 +49,24 @@ def cmd_solve(args: argparse.Namespace) -> int:
     anytime = args.anytime or args.anytime_budget is not None
     # Lifted: when asked, when grounding would be too large, or for an anytime run whose
     # rules declare a lower bound (the lifted branch and bound is what cuts with it).
-    if args.planner == "gps" and (args.strategy == "lifted" or (
-            args.strategy is None and policy is not None and (
-                _too_big_to_ground(problem)
-                or (anytime and policy.rules.lower_bound is not None)))):
+    auto = args.planner == "gps" and args.strategy is None and policy is not None
+    too_big = auto and _too_big_to_ground(problem)
+    bounded = auto and not too_big and anytime and policy is not None \
+        and policy.rules.lower_bound is not None
+    if args.planner == "gps" and (args.strategy == "lifted" or too_big or bounded):
         from vgp.gps.lifted_solve import solve_lifted
 
         out = solve_lifted(problem, policy.rules if policy else None, args.time_limit,
-                           anytime=anytime, budget=args.anytime_budget)
+                           anytime=anytime, budget=args.anytime_budget,
+                           first_within=args.time_limit / 4 if bounded else None)
+        if bounded and out.status != "solved":
+            # The lifted descent gives up on some general ports the ground search solves:
+            # that one, with the time left.
+            left = max(0.0, args.time_limit - out.time_s)
+            tried = out.message
+            out = solve(problem, args.planner, left, strategy, anytime=anytime,
+                        policy=policy, anytime_budget=args.anytime_budget)
+            out.extra["lifted"] = tried
     else:
         out = solve(problem, args.planner, args.time_limit, strategy, anytime=anytime,
                     policy=policy, anytime_budget=args.anytime_budget)

@@ -21,7 +21,7 @@ from vgp.model.brp import brp_scenario, min_max_relocations, parse_caserta
 from vgp.model.port import PortScenario, load_port
 from vgp.model.yamlio import load_yaml
 from vgp.rules import RulePolicy, load_rules
-from vgp.solve import domain_file, task_from_data
+from vgp.solve import domain_file, load, task_from_data
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 CASERTA = ROOT / "benchmarks" / "caserta"
@@ -204,3 +204,49 @@ def test_the_testing_helper_reads_the_bound_of_a_hand_built_bay() -> None:
     with pytest.raises(InputError, match="no \\(:lower-bound"):
         lower_bound(ROOT / "domains" / "mixed_pieces.rules", domain_file("mixed_pieces"),
                     state="(hand-empty)")
+
+
+PORT_CASES = ROOT / "tests" / "data" / "port"
+
+
+@pytest.mark.parametrize(("name", "best"), [("return_below_retrieval", 0),
+                                            ("return_makes_room", 1),
+                                            ("returns_under_retrievals", 6)])
+def test_lower_bound_with_returns_stays_at_or_below_the_optimum(name: str, best: int) -> None:
+    # a return may wait below a retrieval (no move), and leaving makes room: the bound
+    # used to count 1, 2 and 8 here and cut the optimum away
+    from vgp.gps.lifted_search import plan_lifted_anytime
+
+    task = load([str(PORT_CASES / f"{name}.yaml")]).task
+    lp = LiftedPlanner(task, RULES)
+    assert lp.lower_bound is not None and (lp.estimate(lp.lower_bound) or 0) <= best
+    res = plan_lifted_anytime(task, RULES, 30)
+    assert res.status == "solved" and res.cost == best and res.search["exhausted"]
+
+
+def test_lower_bound_never_exceeds_fd_optimum_on_tiny_ports() -> None:
+    """Random ports with a return, an insert and a large container, both relocation rules:
+    the bound at the start against Fast Downward's optimum (A* with LM-cut)."""
+    from vgp.model.port import CostModel, generate_port
+    from vgp.solve import Problem, solve
+
+    checked = 0
+    for restricted in (True, False):
+        for seed in (1, 2, 3, 7, 13, 14, 15):
+            try:
+                sc = generate_port(seed, depth=1, width=3, max_height=3, in_port=5, on_ship=1,
+                                   large=1, returns=1, retrievals=2,
+                                   cost=CostModel.RELOCATIONS, restricted=restricted)
+            except InputError:
+                continue
+            data = sc.problem()
+            task = task_from_data(DOMAIN, data)
+            out = solve(Problem(DOMAIN, task, data, sc), "fd-opt", 60, check=False)
+            if out.status != "solved":
+                continue
+            _, optimum = sc.replay([(a.name, tuple(a.args)) for a in out.plan])
+            lp = LiftedPlanner(task, RULES)
+            assert lp.lower_bound is not None
+            assert (lp.estimate(lp.lower_bound) or 0) <= optimum, (restricted, seed)
+            checked += 1
+    assert checked >= 8

@@ -12,8 +12,11 @@ discrepancies left. Where a level finishes without a child skipped for the discr
 limit, the search was exhaustive: no cheaper plan exists among the rules' choices (if the
 bound never overestimates).
 
-Deterministic: the order of children and cuts depends only on the state and the incumbent;
-the clock only decides where the search stops.
+Deterministic: the same task, rules and budget give the same search; the clock only decides
+where it stops. A state's children are generated once and cached; where the rules leave a
+tie, their order follows the order of the state's indexes, which undo changes (it re-adds
+facts at the end), so a state reached by another path could have ordered its children
+otherwise: "exhausted" speaks of the tree that was searched.
 """
 
 from __future__ import annotations
@@ -71,17 +74,19 @@ class _Stop(Exception):
 
 def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
                         max_discrepancies: int | None = None,
-                        max_nodes: int | None = None) -> LiftedResult:
+                        max_nodes: int | None = None,
+                        first_within: float | None = None) -> LiftedResult:
     """:func:`discrepancy_search` from the rules' first plan (level 0: the lifted descent's
     choices) until ``time_limit`` seconds or ``max_nodes`` expansions; the plan is
     replayed. The first plan is the search's first dive, so its states' alternatives are
-    generated once."""
+    generated once. ``first_within``: give up at that many seconds if there is no plan
+    yet (a caller with another planner to turn to)."""
     start = time.monotonic()
     with gc_paused():
         lp = LiftedPlanner(task, rules)
-        steps, cost, stats = discrepancy_search(lp, None, None, lp.lower_bound,
-                                                start + time_limit, max_discrepancies,
-                                                max_nodes)
+        steps, cost, stats = discrepancy_search(
+            lp, None, None, lp.lower_bound, start + time_limit, max_discrepancies, max_nodes,
+            None if first_within is None else start + first_within)
     res = LiftedResult("timeout", [], None, 0.0, decisions=dict(lp.counts),
                        firings=dict(lp.firings), first_cost=stats.first_cost,
                        search=stats.as_dict())
@@ -103,12 +108,14 @@ def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
 
 def discrepancy_search(lp: LiftedPlanner, plan: list[Step] | None, cost: int | None,
                        bound: ast.Expr | None, deadline: float,
-                       max_discrepancies: int | None = None, max_nodes: int | None = None
+                       max_discrepancies: int | None = None, max_nodes: int | None = None,
+                       first_deadline: float | None = None
                        ) -> tuple[list[Step], int | None, SearchStats]:
     """A plan cheaper than ``plan`` (of ``cost``) if the search finds one by ``deadline``
     (or within ``max_nodes`` expansions: then the result does not depend on the clock if
     the deadline is not reached first); without a plan, level 0 (the rules' own choices)
-    finds the first. The planner must stand at the initial state, and is left there."""
+    finds the first (by ``first_deadline``, if given). The planner must stand at the
+    initial state, and is left there."""
     task = lp.task
     statics = task.static_predicates()
     facts: set[Atom] = {a for a in lp.state.atoms if a[0] not in statics}
@@ -163,8 +170,10 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step] | None, cost: int | N
             kids, more = children(frozenset(facts), max(d + 2, 3))
             frames.append(_Frame(kids, more, d, 0))
             while frames:
-                if time.monotonic() > deadline or (
-                        max_nodes is not None and stats.nodes >= max_nodes):
+                now = time.monotonic()
+                if now > deadline or (max_nodes is not None and stats.nodes >= max_nodes) or (
+                        first_deadline is not None and best == math.inf
+                        and now > first_deadline):
                     raise _Stop
                 f = frames[-1]
                 i = f.next

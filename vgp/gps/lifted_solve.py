@@ -73,12 +73,14 @@ def prefer_lifted(task: Task) -> bool:
 
 def solve_lifted(problem: Problem, rules: RuleSet | None, time_limit: float | None,
                  commit: bool = False, anytime: bool = False,
-                 budget: int | None = None) -> Outcome:
+                 budget: int | None = None, first_within: float | None = None) -> Outcome:
     """Plan without grounding; ``valid`` is the replay's verdict (``validated_by`` says so).
     ``anytime``: improve the first plan by branch and bound over the rules' choices until
-    the time limit (or ``budget`` expansions)."""
+    the time limit (or ``budget`` expansions), giving up at ``first_within`` seconds
+    without a plan."""
     if anytime and time_limit is not None:
-        res = plan_lifted_anytime(problem.task, rules, time_limit, max_nodes=budget)
+        res = plan_lifted_anytime(problem.task, rules, time_limit, max_nodes=budget,
+                                  first_within=first_within)
     else:
         res = plan_lifted(problem.task, rules, time_limit, commit=commit)
     extra: dict[str, object] = {"strategy": "lifted", "validated_by": "vgp replay",

@@ -582,6 +582,9 @@ class Evaluator:
 
     def _aggregate(self, e: ast.Aggregate, bound: Bound) -> Val:
         cond = self.gen(e.cond, bound)
+        unbound = frozenset(e.variables) - e.cond.fv - bound
+        if unbound:  # (count (?s - stack) F) with F not about ?s: every stack counts if F
+            cond = _chain([cond, self._complete(unbound, bound | e.cond.fv)])
         expr = self.val(e.expr, bound | e.cond.fv | frozenset(e.variables)) if e.expr else None
         variables, kind = e.variables, e.kind
 

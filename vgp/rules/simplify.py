@@ -33,6 +33,11 @@ def rule_without(r: ast.Rule, never: frozenset[str]) -> ast.Rule:
                    keys=tuple(without(k, never) for k in r.keys))
 
 
+def _keeps(variables: tuple[str, ...], before: ast.Formula, after: ast.Formula) -> bool:
+    """Whether ``after`` still mentions every one of ``variables`` that ``before`` did."""
+    return all(v in after.fv for v in variables if v in before.fv)
+
+
 def _is_expr(node: object) -> bool:
     return isinstance(node, ast.Number | ast.Func | ast.Arith | ast.IfExpr | ast.Aggregate)
 
@@ -53,9 +58,11 @@ def _formula(f: ast.Formula, never: frozenset[str]) -> ast.Formula:
         body = _formula(f.body, never)
         if body is f.body:
             return f
-        if isinstance(body, ast.Truth) and body.value:  # true if the types have objects
-            return ast.Exists(f.variables, body, frozenset())
-        return mk_exists(f.variables, body)
+        if isinstance(body, ast.Truth) and not body.value:
+            return body
+        # Folding must not leave a quantified variable unbound: the joins would no longer
+        # range it over its type (an empty type makes "some ?x" false).
+        return f if not _keeps(f.variables, f.body, body) else mk_exists(f.variables, body)
     if isinstance(f, ast.Compare):
         left, right = _expr(f.left, never), _expr(f.right, never)
         if left is f.left and right is f.right:
@@ -86,6 +93,9 @@ def _expr(e: ast.Expr, never: frozenset[str]) -> ast.Expr:
             return e
         if isinstance(cond, ast.Truth) and not cond.value and e.kind in ("count", "sum"):
             return ast.Number(0.0)  # over nothing (minimum/maximum: undefined, kept)
+        if not (isinstance(cond, ast.Truth) and not cond.value) and not _keeps(
+                e.variables, e.cond, cond):
+            return e  # its variables would no longer be bound by its condition
         fv = (cond.fv | (inner.fv if inner is not None else frozenset())) - frozenset(
             e.variables)
         return ast.Aggregate(e.kind, e.variables, cond, inner, fv)
