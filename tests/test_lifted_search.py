@@ -53,7 +53,7 @@ def test_undo_restores_the_state_its_indexes_and_the_pending_goals() -> None:
     changes = []
     for _ in range(12):
         op, b = lp.leaves(1)[0]
-        changes.append(lp._apply(op, b))
+        changes.append(lp.apply(op, b))
     assert snapshot(lp.state) != before[0]
     for ch in reversed(changes):
         lp.undo(ch)
@@ -69,7 +69,7 @@ def test_the_first_leaf_is_the_step_the_descent_applies() -> None:
         op, b = kids[0]
         assert (op.name, tuple(b[v] for v in op.variables)) == (a.name, a.args)
         assert len({(o.name, tuple(x[v] for v in o.variables)) for o, x in kids}) == len(kids)
-        lp._apply(op, b)
+        lp.apply(op, b)
     assert lp.goals_hold() and lp.leaves(3) == []
 
 
@@ -77,7 +77,7 @@ def test_alternatives_of_a_relocation_are_its_other_destinations_in_min_max_orde
     # 3 covers 1; the stacks it may go to: onto 4 (blocks nobody), onto 2 (blocks 2), empty
     _, task = port_task([[1, 3], [2], [4], []])
     lp = LiftedPlanner(task, RULES)
-    lp._apply(*lp.leaves(1)[0])  # aim at 1
+    lp.apply(*lp.leaves(1)[0])  # aim at 1
     kids = lp.leaves(5)
     assert all(op.name == "relocate-small-restricted" for op, _ in kids)
     onto = [b["?sto"] for _, b in kids]
@@ -106,10 +106,10 @@ def test_the_bound_follows_the_state_through_apply_and_undo() -> None:
     lp = LiftedPlanner(task, RULES)
     assert RULES.lower_bound is not None
     assert lp.estimate(RULES.lower_bound) == 1
-    aim = lp._apply(*lp.leaves(1)[0])
+    aim = lp.apply(*lp.leaves(1)[0])
     (op, b), = lp.leaves(1)
     assert op.name == "relocate-small-restricted" and b["?sto"] == "b1c3"  # onto 4: blocks none
-    move = lp._apply(op, b)
+    move = lp.apply(op, b)
     assert lp.estimate(RULES.lower_bound) == 0
     lp.undo(move)
     assert lp.estimate(RULES.lower_bound) == 1

@@ -428,7 +428,7 @@ class LiftedPlanner:
                 if self.counts.get("depth-limit"):
                     why += f" (branches cut at {MAX_DEPTH} subgoals deep)"
                 return "unsolvable", why
-            self.trail.append(self._apply(*leaf))
+            self.trail.append(self.apply(*leaf))
             plan.append(leaf)
 
     def rewind(self) -> None:
@@ -550,7 +550,7 @@ class LiftedPlanner:
     def _well_typed(self, op: Operator, binding: Env) -> bool:
         return all(t is None or binding[v] in self._objects(t) for v, t in op.params)
 
-    def _apply(self, op: Operator, binding: Env) -> Undo:
+    def apply(self, op: Operator, binding: Env) -> Undo:
         """Apply the instance; what changed, for :meth:`undo`."""
         state = self.state
         removed = [a for a in (substitute(p, binding) for p in op.delete) if a in state]
@@ -562,7 +562,7 @@ class LiftedPlanner:
         return removed, added
 
     def undo(self, change: Undo) -> None:
-        """Take back one :meth:`_apply` (the last one not taken back)."""
+        """Take back one :meth:`apply` (the last one not taken back)."""
         removed, added = change
         for a in reversed(added):
             self._set(a, False)

@@ -148,7 +148,7 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step] | None, cost: int | N
                 facts.discard(a)
 
     def apply(step: Step) -> Undo:
-        removed, added = rec = lp._apply(*step)
+        removed, added = rec = lp.apply(*step)
         change(removed, False)
         change(added, True)
         return rec
