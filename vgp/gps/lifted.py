@@ -413,7 +413,7 @@ class LiftedPlanner:
                 leaf = self._achieve(top, (), visited)
             if leaf is None:
                 top = None
-                if all(self._holds_goal(g) for g in self._goals):
+                if self.goals_hold():
                     return "solved", ""
                 for g in self._decide_goals(self._top_groups(), None, ()):
                     if g in visited:
@@ -522,7 +522,7 @@ class LiftedPlanner:
         alternatives (the choices of an anytime search). Empty when the goals hold or the
         descent reaches nothing. The state must not change while they are generated."""
         out: list[tuple[Operator, Env]] = []
-        if limit <= 0 or all(self._holds_goal(g) for g in self._goals):
+        if limit <= 0 or self.goals_hold():
             return out
         seen: set[tuple[str, tuple[str, ...]]] = set()
         visited: set[GoalAtom] = set()
