@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from functools import cache
 from typing import Any, ClassVar
 
 from vgp.gps.ground import GroundTask, same_mapping
@@ -610,57 +611,39 @@ class Evaluator:
         return aggregate
 
 
+def _parts(node: ast.Formula | ast.Expr) -> tuple[ast.Formula | ast.Expr, ...]:
+    if isinstance(node, ast.Compare):
+        return node.left, node.right
+    if isinstance(node, ast.Not):
+        return (node.arg,)
+    if isinstance(node, ast.And | ast.Or | ast.Arith):
+        return node.args
+    if isinstance(node, ast.Exists):
+        return (node.body,)
+    if isinstance(node, ast.IfExpr):
+        return node.cond, node.then, node.other
+    if isinstance(node, ast.Aggregate):
+        return (node.cond,) if node.expr is None else (node.cond, node.expr)
+    return ()
+
+
+def _mentions(node: ast.Formula | ast.Expr,
+              hit: Callable[[ast.Formula | ast.Expr], bool]) -> bool:
+    return hit(node) or any(_mentions(p, hit) for p in _parts(node))
+
+
+@cache
 def is_static(node: ast.Formula | ast.Expr) -> bool:
     """Whether ``node`` reads only static facts and functions: its value depends on its free
     variables alone (a container's priority, not a stack's height)."""
-    got = _STATIC.get(id(node))
-    if got is not None and got[0] is node:
-        return got[1]
-    if isinstance(node, ast.Atom):
-        out = node.static
-    elif isinstance(node, ast.GoalRef):
-        out = False
-    elif isinstance(node, ast.Truth | ast.Same | ast.Number | ast.Func):
-        out = True
-    elif isinstance(node, ast.Compare):
-        out = is_static(node.left) and is_static(node.right)
-    elif isinstance(node, ast.Not):
-        out = is_static(node.arg)
-    elif isinstance(node, ast.And | ast.Or | ast.Arith):
-        out = all(is_static(a) for a in node.args)
-    elif isinstance(node, ast.Exists):
-        out = is_static(node.body)
-    elif isinstance(node, ast.IfExpr):
-        out = is_static(node.cond) and is_static(node.then) and is_static(node.other)
-    elif isinstance(node, ast.Aggregate):
-        out = is_static(node.cond) and (node.expr is None or is_static(node.expr))
-    else:
-        out = False
-    _STATIC[id(node)] = (node, out)
-    return out
-
-
-_STATIC: dict[int, tuple[object, bool]] = {}  # id -> (node kept alive, verdict)
+    return not _mentions(node, lambda n: isinstance(n, ast.GoalRef) or (
+        isinstance(n, ast.Atom) and not n.static))
 
 
 def _reads_the_descent(node: ast.Formula | ast.Expr) -> bool:
     """Whether ``node`` reads the current goal or the goal stack (not only the state)."""
-    if isinstance(node, ast.GoalRef):
-        return node.kind in (ast.GoalKind.CURRENT, ast.GoalKind.STACK)
-    if isinstance(node, ast.Compare):
-        return _reads_the_descent(node.left) or _reads_the_descent(node.right)
-    if isinstance(node, ast.Not):
-        return _reads_the_descent(node.arg)
-    if isinstance(node, ast.And | ast.Or | ast.Arith):
-        return any(_reads_the_descent(a) for a in node.args)
-    if isinstance(node, ast.Exists):
-        return _reads_the_descent(node.body)
-    if isinstance(node, ast.IfExpr):
-        return any(_reads_the_descent(x) for x in (node.cond, node.then, node.other))
-    if isinstance(node, ast.Aggregate):
-        return _reads_the_descent(node.cond) or (
-            node.expr is not None and _reads_the_descent(node.expr))
-    return False
+    return _mentions(node, lambda n: isinstance(n, ast.GoalRef) and n.kind in (
+        ast.GoalKind.CURRENT, ast.GoalKind.STACK))
 
 
 def _memoized_per_state(fn: Val, variables: tuple[str, ...]) -> Val:
