@@ -431,6 +431,14 @@ class LiftedPlanner:
             self.trail.append(self.apply(*leaf))
             plan.append(leaf)
 
+    def close(self) -> None:
+        """Drop the compiled rules: their closures and the evaluator refer to each other, a
+        cycle that would wait for the cyclic collector (whose pass then lands in the timed
+        part of the next run)."""
+        self._compiled.clear()
+        self._shapes.clear()
+        self.ev.close()
+
     def rewind(self) -> None:
         """Back to the initial state, taking back every action the descents applied."""
         while self.trail:
@@ -1404,7 +1412,11 @@ def plan_lifted(task: Task, rules: RuleSet | None, time_limit: float | None = No
                 commit: bool = False) -> LiftedResult:
     """Plan ``task`` without grounding (see the module's docstring); the plan is replayed."""
     with gc_paused():  # many small acyclic objects: the collector's passes would double it
-        return LiftedPlanner(task, rules).solve(time_limit, commit=commit)
+        lp = LiftedPlanner(task, rules)
+        try:
+            return lp.solve(time_limit, commit=commit)
+        finally:
+            lp.close()
 
 
 # ---------------------------------------------------------------- helpers

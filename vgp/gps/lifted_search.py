@@ -84,9 +84,12 @@ def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
     start = time.monotonic()
     with gc_paused():
         lp = LiftedPlanner(task, rules)
-        steps, cost, stats = discrepancy_search(
-            lp, None, None, lp.lower_bound, start + time_limit, max_discrepancies, max_nodes,
-            None if first_within is None else start + first_within)
+        try:
+            steps, cost, stats = discrepancy_search(
+                lp, None, None, lp.lower_bound, start + time_limit, max_discrepancies,
+                max_nodes, None if first_within is None else start + first_within)
+        finally:
+            lp.close()
     res = LiftedResult("timeout", [], None, 0.0, decisions=dict(lp.counts),
                        firings=dict(lp.firings), first_cost=stats.first_cost,
                        search=stats.as_dict())
