@@ -241,12 +241,12 @@ def test_port_anytime_falls_back_to_the_ground_search(
     # a general port (a return, an arrival, a large container) on which the lifted descent
     # finds no plan: --anytime still solves it, with the ground engine
     port = tmp_path / "port.yaml"
-    code, _, _ = run(capsys, "generate", "port", "--seed", "13", "--depth", "1", "--width", "3",
-                     "--max-height", "3", "--in-port", "5", "--on-ship", "1", "--large", "1",
-                     "--returns", "1", "--retrievals", "2", "--cost", "relocations",
+    code, _, _ = run(capsys, "generate", "port", "--seed", "7", "--depth", "2", "--width", "4",
+                     "--max-height", "3", "--in-port", "10", "--on-ship", "2", "--large", "2",
+                     "--returns", "2", "--retrievals", "4", "--cost", "relocations",
                      "--restricted", "-o", str(port))
     assert code == 0
-    code, out, _ = run(capsys, "solve", str(port), "--anytime", "--time-limit", "8", "--json")
+    code, out, _ = run(capsys, "solve", str(port), "--anytime", "--time-limit", "4", "--json")
     d = json.loads(out)
     assert code == 0 and d["status"] == "solved" and d["valid"]
     assert d["strategy"] == "dfs" and "no plan" in d["lifted"]

@@ -153,6 +153,42 @@ cases:
     goal: (target-stack b1c2)
     candidates: [(aim-large big b1t2c2 b1t2c3 b1c2 b1c3 r4), (aim-large big b1t2c1 b1t2c2 b1c1 b1c2 r4)]
     expect: {kept: [(aim-large big b1t2c1 b1t2c2 b1c1 b1c2 r4)]}
+  - rule: only-the-occupant-small-restricted
+    name: "a large occupant: no small container moves"
+    state: (small-at c1 b1t1c1) (in-port c1) (small-at c2 b1t1c2) (in-port c2) (small-at c5 b1t1c3) (in-port c5) (small-at c6 b1t1c4) (in-port c6) (small-at c3 b1t1c5) (in-port c3) (large-at big b1t2c1) (in-port big) (free b1t3c1) (free b1t3c2) (free b1t2c3) (free b1t3c3) (free b1t2c4) (free b1t3c4) (free b1t2c5) (free b1t3c5) (turn r1) (target c1) (target-stack b1c1)
+    goal: (free b1t2c1)
+    candidates: [(relocate-small-restricted c2 b1t2c1 b1t3c1 b1t2c3 b1t1c3 b1c1 b1c3)]
+    expect: {kept: [], dropped: [(relocate-small-restricted c2 b1t2c1 b1t3c1 b1t2c3 b1t1c3 b1c1 b1c3)]}
+  - rule: only-the-occupant-small-restricted
+    name: "the small occupant stays a candidate"
+    state: (small-at c1 b1t1c1) (in-port c1) (small-at c4 b1t2c1) (in-port c4) (small-at c2 b1t1c2) (in-port c2) (small-at c5 b1t1c3) (in-port c5) (free b1t3c1) (free b1t2c2) (free b1t3c2) (free b1t2c3) (free b1t3c3) (free b1t1c4) (free b1t2c4) (free b1t3c4) (free b1t1c5) (free b1t2c5) (free b1t3c5) (turn r1) (target c1) (target-stack b1c1)
+    goal: (free b1t2c1)
+    candidates: [(relocate-small-restricted c4 b1t2c1 b1t3c1 b1t2c2 b1t1c2 b1c1 b1c2)]
+    expect: {kept: [(relocate-small-restricted c4 b1t2c1 b1t3c1 b1t2c2 b1t1c2 b1c1 b1c2)], fired: false}
+  - rule: only-the-occupant-large-restricted
+    name: "a small occupant: no large container moves"
+    state: (small-at c1 b1t1c1) (in-port c1) (small-at c4 b1t2c1) (in-port c4) (small-at c2 b1t1c2) (in-port c2) (small-at c5 b1t1c3) (in-port c5) (free b1t3c1) (free b1t2c2) (free b1t3c2) (free b1t2c3) (free b1t3c3) (free b1t1c4) (free b1t2c4) (free b1t3c4) (free b1t1c5) (free b1t2c5) (free b1t3c5) (turn r1) (large-at big b1t1c4) (in-port big) (target c1) (target-stack b1c1)
+    goal: (free b1t2c1)
+    candidates: [(relocate-large-restricted big b1t1c4 b1t1c5 b1t2c4 b1t2c5 b1t2c2 b1t2c3 b1t1c2 b1t1c3 b1c4 b1c2 b1c3)]
+    expect: {kept: [], dropped: [(relocate-large-restricted big b1t1c4 b1t1c5 b1t2c4 b1t2c5 b1t2c2 b1t2c3 b1t1c2 b1t1c3 b1c4 b1c2 b1c3)]}
+  - rule: only-the-occupant-small
+    name: "a large occupant: no small container moves (free relocations)"
+    state: (small-at c1 b1t1c1) (in-port c1) (small-at c2 b1t1c2) (in-port c2) (small-at c5 b1t1c3) (in-port c5) (small-at c6 b1t1c4) (in-port c6) (small-at c3 b1t1c5) (in-port c3) (large-at big b1t2c1) (in-port big) (free b1t3c1) (free b1t3c2) (free b1t2c3) (free b1t3c3) (free b1t2c4) (free b1t3c4) (free b1t2c5) (free b1t3c5) (turn r1)
+    goal: (free b1t2c1)
+    candidates: [(relocate-small c2 b1t2c1 b1t3c1 b1t2c3 b1t1c3)]
+    expect: {kept: [], dropped: [(relocate-small c2 b1t2c1 b1t3c1 b1t2c3 b1t1c3)]}
+  - rule: only-the-occupant-large
+    name: "a small occupant: no large container moves (free relocations)"
+    state: (small-at c1 b1t1c1) (in-port c1) (small-at c4 b1t2c1) (in-port c4) (small-at c2 b1t1c2) (in-port c2) (small-at c5 b1t1c3) (in-port c5) (free b1t3c1) (free b1t2c2) (free b1t3c2) (free b1t2c3) (free b1t3c3) (free b1t1c4) (free b1t2c4) (free b1t3c4) (free b1t1c5) (free b1t2c5) (free b1t3c5) (turn r1) (large-at big b1t1c4) (in-port big)
+    goal: (free b1t2c1)
+    candidates: [(relocate-large big b1t1c4 b1t1c5 b1t2c4 b1t2c5 b1t2c2 b1t2c3 b1t1c2 b1t1c3)]
+    expect: {kept: [], dropped: [(relocate-large big b1t1c4 b1t1c5 b1t2c4 b1t2c5 b1t2c2 b1t2c3 b1t1c2 b1t1c3)]}
+  - rule: aim-small-where-it-is
+    name: "a large target: no small container is aimed at"
+    state: (small-at c1 b1t1c1) (in-port c1) (small-at c2 b1t1c2) (in-port c2) (small-at c5 b1t1c3) (in-port c5) (small-at c6 b1t1c4) (in-port c6) (small-at c3 b1t1c5) (in-port c3) (large-at big b1t2c1) (in-port big) (free b1t3c1) (free b1t3c2) (free b1t2c3) (free b1t3c3) (free b1t2c4) (free b1t3c4) (free b1t2c5) (free b1t3c5) (turn r1) (ranked big r1) (restricted)
+    goal: (target-stack b1c1)
+    candidates: [(aim-small c1 b1t1c1 b1c1 r2)]
+    expect: {kept: [], dropped: [(aim-small c1 b1t1c1 b1c1 r2)]}
   # ---- relocations (restricted, small): the occupant, onto a top, min-max
   - rule: move-the-occupant-small-restricted
     name: "the container in the cell moves"

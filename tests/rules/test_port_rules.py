@@ -250,3 +250,29 @@ def test_lower_bound_never_exceeds_fd_optimum_on_tiny_ports() -> None:
             assert (lp.estimate(lp.lower_bound) or 0) <= optimum, (restricted, seed)
             checked += 1
     assert checked >= 8
+
+
+GENERAL = [(13, 1, 3, 5, 1, 1, 1, 2, "relocations", True),
+           (1, 2, 4, 10, 2, 2, 2, 4, "travel", True),
+           (2, 1, 3, 5, 1, 1, 1, 2, "relocations", False),
+           (15, 1, 3, 5, 1, 1, 1, 2, "relocations", False)]
+
+
+@pytest.mark.parametrize("case", GENERAL, ids=[f"seed{c[0]}-{c[8]}-{'r' if c[9] else 'f'}"
+                                              for c in GENERAL])
+def test_lifted_plans_general_ports(case: tuple[int, ...]) -> None:
+    """Returns, arrivals and large containers: the lifted descent used to stop at a small
+    container's move for a large occupant, an aim at a small container for a large target,
+    and a restricted relocation in a bay with free relocations (a subgoal no operator can
+    reach)."""
+    from vgp.model.port import CostModel, generate_port
+
+    seed, depth, width, in_port, on_ship, large, returns, retrievals, cost, restricted = case
+    sc = generate_port(int(seed), depth=int(depth), width=int(width), max_height=3,
+                       in_port=int(in_port), on_ship=int(on_ship), large=int(large),
+                       returns=int(returns), retrievals=int(retrievals),
+                       cost=CostModel(str(cost)), restricted=bool(restricted))
+    res = plan_lifted(task_from_data(DOMAIN, sc.problem()), RULES, 30)
+    assert res.status == "solved" and res.valid, res.message
+    states, _ = sc.replay([(a.name, tuple(a.args)) for a in res.plan])
+    assert sc.goal_reached(states[-1])

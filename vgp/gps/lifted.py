@@ -480,6 +480,9 @@ class LiftedPlanner:
                 continue
             if want.applicable_only:
                 continue
+            if any((m[0][0], m[1]) not in self.achievers for m in missing):
+                self._count("unreachable")  # no operator left can make it hold
+                continue
             if goal in missing or any(m in stack for m in missing):
                 self._count("goal-loop")
                 continue
