@@ -236,17 +236,26 @@ def test_port_anytime_is_the_lifted_branch_and_bound(
 
 
 def test_port_anytime_falls_back_to_the_ground_search(
-    capsys: pytest.CaptureFixture[str], tmp_path: Path
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    # a general port (a return, an arrival, a large container) on which the lifted descent
-    # finds no plan: --anytime still solves it, with the ground engine
-    port = tmp_path / "port.yaml"
-    code, _, _ = run(capsys, "generate", "port", "--seed", "7", "--depth", "2", "--width", "4",
-                     "--max-height", "3", "--in-port", "10", "--on-ship", "2", "--large", "2",
-                     "--returns", "2", "--retrievals", "4", "--cost", "relocations",
-                     "--restricted", "-o", str(port))
-    assert code == 0
-    code, out, _ = run(capsys, "solve", str(port), "--anytime", "--time-limit", "4", "--json")
+    # when the lifted search has no plan (its descent gives up on some general ports),
+    # --anytime turns to the ground search with the time left; the lifted side is stubbed
+    # to fail here, as no shipped case makes it fail while the ground search succeeds
+    import vgp.gps.lifted_solve as lifted_solve
+    from vgp.solve import Outcome
+
+    asked: list[float | None] = []
+
+    def no_plan(*args: object, first_within: float | None = None, **kw: object) -> Outcome:
+        asked.append(first_within)
+        return Outcome("timeout", "gps", [], None, False, 0.5, None,
+                       message="no plan within the limit")
+
+    monkeypatch.setattr(lifted_solve, "solve_lifted", no_plan)
+    bay = tmp_path / "bay.yaml"
+    run(capsys, "import-brp", str(ROOT / "benchmarks/caserta/3x3/data3-3-9.dat"), "-o", str(bay))
+    code, out, _ = run(capsys, "solve", str(bay), "--anytime", "--time-limit", "4", "--json")
     d = json.loads(out)
     assert code == 0 and d["status"] == "solved" and d["valid"]
-    assert d["strategy"] == "dfs" and "no plan" in d["lifted"]
+    assert d["strategy"] == "dfs" and d["lifted"] == "no plan within the limit"
+    assert asked == [1.0]  # a quarter of the time limit for the lifted side's first plan

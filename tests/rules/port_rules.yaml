@@ -165,6 +165,12 @@ cases:
     goal: (free b1t2c1)
     candidates: [(relocate-small-restricted c4 b1t2c1 b1t3c1 b1t2c2 b1t1c2 b1c1 b1c2)]
     expect: {kept: [(relocate-small-restricted c4 b1t2c1 b1t3c1 b1t2c2 b1t1c2 b1c1 b1c2)], fired: false}
+  - rule: large-from-the-target-stack
+    name: "the large blocker is moved off the target's stack, not its other one"
+    state: (small-at c9 b1t1c1) (in-port c9) (small-at c1 b1t1c2) (in-port c1) (small-at c5 b1t1c3) (in-port c5) (large-at big b1t2c1) (in-port big) (free b1t3c1) (free b1t3c2) (free b1t2c3) (free b1t3c3) (free b1t1c4) (free b1t2c4) (free b1t3c4) (turn r1) (ranked c1 r1) (restricted)
+    goal: (free b1t2c2)
+    candidates: [(relocate-large-restricted big b1t2c1 b1t2c2 b1t3c1 b1t3c2 b1t2c3 b1t2c4 b1t1c3 b1t1c4 b1c1 b1c3 b1c4), (relocate-large-restricted big b1t2c1 b1t2c2 b1t3c1 b1t3c2 b1t2c3 b1t2c4 b1t1c3 b1t1c4 b1c2 b1c3 b1c4)]
+    expect: {kept: [(relocate-large-restricted big b1t2c1 b1t2c2 b1t3c1 b1t3c2 b1t2c3 b1t2c4 b1t1c3 b1t1c4 b1c2 b1c3 b1c4)]}
   - rule: only-the-occupant-large-restricted
     name: "a small occupant: no large container moves"
     state: (small-at c1 b1t1c1) (in-port c1) (small-at c4 b1t2c1) (in-port c4) (small-at c2 b1t1c2) (in-port c2) (small-at c5 b1t1c3) (in-port c5) (free b1t3c1) (free b1t2c2) (free b1t3c2) (free b1t2c3) (free b1t3c3) (free b1t1c4) (free b1t2c4) (free b1t3c4) (free b1t1c5) (free b1t2c5) (free b1t3c5) (turn r1) (large-at big b1t1c4) (in-port big) (target c1) (target-stack b1c1)

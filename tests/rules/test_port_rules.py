@@ -253,6 +253,7 @@ def test_lower_bound_never_exceeds_fd_optimum_on_tiny_ports() -> None:
 
 
 GENERAL = [(13, 1, 3, 5, 1, 1, 1, 2, "relocations", True),
+           (7, 2, 4, 10, 2, 2, 2, 4, "relocations", True),
            (1, 2, 4, 10, 2, 2, 2, 4, "travel", True),
            (2, 1, 3, 5, 1, 1, 1, 2, "relocations", False),
            (15, 1, 3, 5, 1, 1, 1, 2, "relocations", False)]
@@ -263,8 +264,8 @@ GENERAL = [(13, 1, 3, 5, 1, 1, 1, 2, "relocations", True),
 def test_lifted_plans_general_ports(case: tuple[int, ...]) -> None:
     """Returns, arrivals and large containers: the lifted descent used to stop at a small
     container's move for a large occupant, an aim at a small container for a large target,
-    and a restricted relocation in a bay with free relocations (a subgoal no operator can
-    reach)."""
+    a large blocker's move named from its other stack, and a restricted relocation in a bay
+    with free relocations (a subgoal no operator can reach)."""
     from vgp.model.port import CostModel, generate_port
 
     seed, depth, width, in_port, on_ship, large, returns, retrievals, cost, restricted = case
