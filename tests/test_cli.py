@@ -259,3 +259,6 @@ def test_port_anytime_falls_back_to_the_ground_search(
     assert code == 0 and d["status"] == "solved" and d["valid"]
     assert d["strategy"] == "dfs" and d["lifted"] == "no plan within the limit"
     assert asked == [1.0]  # a quarter of the time limit for the lifted side's first plan
+    assert d["time_s"] >= d["lifted_s"] == 0.5  # both searches' time
+    run(capsys, "solve", str(bay), "--anytime-budget", "50", "--json")
+    assert asked[-1] is None  # a budget run waits for the lifted plan: no clock in it

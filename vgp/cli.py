@@ -56,17 +56,19 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if args.planner == "gps" and (args.strategy == "lifted" or too_big or bounded):
         from vgp.gps.lifted_solve import solve_lifted
 
+        # A budget run must not depend on the clock: it waits for the lifted first plan.
+        quarter = args.time_limit / 4 if bounded and args.anytime_budget is None else None
         out = solve_lifted(problem, policy.rules if policy else None, args.time_limit,
-                           anytime=anytime, budget=args.anytime_budget,
-                           first_within=args.time_limit / 4 if bounded else None)
+                           anytime=anytime, budget=args.anytime_budget, first_within=quarter)
         if bounded and out.status != "solved":
             # The lifted descent gives up on some general ports the ground search solves:
             # that one, with the time left.
-            left = max(0.0, args.time_limit - out.time_s)
-            tried = out.message
-            out = solve(problem, args.planner, left, strategy, anytime=anytime,
-                        policy=policy, anytime_budget=args.anytime_budget)
+            spent, tried = out.time_s, out.message
+            out = solve(problem, args.planner, max(0.0, args.time_limit - spent), strategy,
+                        anytime=anytime, policy=policy, anytime_budget=args.anytime_budget)
+            out.time_s += spent
             out.extra["lifted"] = tried
+            out.extra["lifted_s"] = round(spent, 4)
     else:
         out = solve(problem, args.planner, args.time_limit, strategy, anytime=anytime,
                     policy=policy, anytime_budget=args.anytime_budget)

@@ -211,10 +211,13 @@ PORT_CASES = ROOT / "tests" / "data" / "port"
 
 @pytest.mark.parametrize(("name", "best"), [("return_below_retrieval", 0),
                                             ("return_makes_room", 1),
-                                            ("returns_under_retrievals", 6)])
-def test_lower_bound_with_returns_stays_at_or_below_the_optimum(name: str, best: int) -> None:
-    # a return may wait below a retrieval (no move), and leaving makes room: the bound
-    # used to count 1, 2 and 8 here and cut the optimum away
+                                            ("returns_under_retrievals", 6),
+                                            ("large_leaving_makes_room", 2),
+                                            ("large_leaving_under_retrievals", 8)])
+def test_lower_bound_stays_at_or_below_the_optimum(name: str, best: int) -> None:
+    # a return may wait below a retrieval (no move), and a return or a large container
+    # leaving makes room: the bound used to count 1, 2, 8, 3 and too much here, and the
+    # search cut the optimum away (optima: Fast Downward, A* with LM-cut)
     from vgp.gps.lifted_search import plan_lifted_anytime
 
     task = load([str(PORT_CASES / f"{name}.yaml")]).task

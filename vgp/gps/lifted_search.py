@@ -200,6 +200,7 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step] | None, cost: int | N
                 if lp.goals_hold():
                     if stats.first_cost is None:
                         stats.first_cost = g
+                        lp.deadline = deadline  # no longer the first plan's
                     else:
                         stats.improved += 1
                     best_plan, best = list(path), g
@@ -233,7 +234,9 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step] | None, cost: int | N
         return skipped
 
     saved = lp.deadline
-    lp.deadline = deadline
+    # the planner checks its deadline inside an expansion: the first plan's, until found
+    lp.deadline = deadline if first_deadline is None or best < math.inf else min(
+        deadline, first_deadline)
     try:
         d = 0 if plan is None else 1
         while max_discrepancies is None or d <= max_discrepancies:
