@@ -131,9 +131,8 @@ def test_the_bound_cuts_the_search_to_the_same_cost() -> None:
     _, task = port_task(caserta("4x4", 5))
     out = {}
     for bound in (RULES.lower_bound, None):
+        first = plan_lifted(task, RULES, 10)
         lp = LiftedPlanner(task, RULES)
-        first = lp.solve(10)
-        lp.rewind()
         steps = [(next(o for o in task.operators if o.name == a.name),
                   dict(zip(next(o for o in task.operators if o.name == a.name).variables,
                            a.args, strict=True))) for a in first.plan]
@@ -177,9 +176,8 @@ def test_operators_that_no_instance_of_can_apply_are_never_candidates() -> None:
 
 def test_a_deadline_inside_the_first_expansion_ends_the_search_cleanly() -> None:
     _, task = port_task(caserta("5x6", 1))
+    first = plan_lifted(task, RULES, 10)
     lp = LiftedPlanner(task, RULES)
-    first = lp.solve(10)
-    lp.rewind()
     ops = {o.name: o for o in task.operators}
     steps = [(ops[a.name], dict(zip(ops[a.name].variables, a.args, strict=True)))
              for a in first.plan]

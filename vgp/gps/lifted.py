@@ -364,7 +364,6 @@ class LiftedPlanner:
             True: LiftedState(g for g in task.goal if g not in self.state),
             False: LiftedState(g for g in task.goal_neg if g in self.state)}
         self._top: list[_Group] | None = None
-        self.trail: list[Undo] = []  # the changes of the actions applied, for rewind()
         self._goals: list[GoalAtom] = [(g, True) for g in task.goal] + [
             (g, False) for g in task.goal_neg]
 
@@ -428,7 +427,7 @@ class LiftedPlanner:
                 if self.counts.get("depth-limit"):
                     why += f" (branches cut at {MAX_DEPTH} subgoals deep)"
                 return "unsolvable", why
-            self.trail.append(self.apply(*leaf))
+            self.apply(*leaf)
             plan.append(leaf)
 
     def close(self) -> None:
@@ -438,11 +437,6 @@ class LiftedPlanner:
         self._compiled.clear()
         self._shapes.clear()
         self.ev.close()
-
-    def rewind(self) -> None:
-        """Back to the initial state, taking back every action the descents applied."""
-        while self.trail:
-            self.undo(self.trail.pop())
 
     def _holds_goal(self, g: GoalAtom) -> bool:
         return (g[0] in self.state) == g[1]
