@@ -321,7 +321,7 @@ class LiftedPlanner:
                 conds.append(a if positive else ast.Not(a, a.fv))
             self._static_conds[op.name] = tuple(conds)
             canon = tuple(names.values())
-            if not _may_apply(op, statics, static_facts, static_preds) or any(
+            if not may_apply(op, statics, static_facts, static_preds) or any(
                     t is not None and not task.objects_of(t) for _, t in op.params):
                 continue  # never a candidate (a bay without large containers moves none)
             for p, positive in [(p, True) for p in op.add] + [(p, False) for p in op.delete]:
@@ -1419,8 +1419,8 @@ def plan_lifted(task: Task, rules: RuleSet | None, time_limit: float | None = No
 # ---------------------------------------------------------------- helpers
 
 
-def _may_apply(op: Operator, statics: frozenset[str], facts: frozenset[Atom],
-               preds: frozenset[str]) -> bool:
+def may_apply(op: Operator, statics: frozenset[str], facts: frozenset[Atom],
+              preds: frozenset[str]) -> bool:
     """False when a static precondition rules out every instance of ``op``: a ground one
     that fails, or a positive one over a predicate without facts (``preds`` have some), as
     grounding finds."""

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from vgp.gps.lifted import plan_lifted
+from vgp.gps.lifted import may_apply, plan_lifted
 from vgp.gps.lifted_search import plan_lifted_anytime
 from vgp.gps.task import Task, is_var
 from vgp.rules.ast import RuleSet
@@ -26,10 +26,11 @@ def ground_size(task: Task) -> int:
     board's arm moves (every pair of cells); on a 10x10 bay it counts the 1.4 million
     relocations (container, from, to) that grounding builds."""
     statics = task.static_predicates()
+    static_facts = frozenset(a for a in task.init if a[0] in statics)
+    preds = frozenset(a[0] for a in static_facts)
     facts: dict[str, set[tuple[str, ...]]] = {}
-    for a in task.init:
-        if a[0] in statics:
-            facts.setdefault(a[0], set()).add(a[1:])
+    for a in static_facts:
+        facts.setdefault(a[0], set()).add(a[1:])
     functional: dict[tuple[str, int, int], bool] = {}
 
     def fixes(pred: str, i: int, j: int) -> bool:  # each value at i has one value at j
@@ -42,11 +43,7 @@ def ground_size(task: Task) -> int:
 
     total = 0
     for op in task.operators:
-        if any(p[0] in statics and (p[0] not in facts or (
-                not any(is_var(t) for t in p[1:]) and p[1:] not in facts[p[0]]))
-               for p in op.pre) or any(
-                p[0] in statics and not any(is_var(t) for t in p[1:])
-                and p[1:] in facts.get(p[0], ()) for p in op.neg):
+        if not may_apply(op, statics, static_facts, preds):
             continue
         by: dict[str, str] = {}  # parameter -> the one that fixes it
         size = {v: len(task.objects_of(t)) for v, t in op.params}

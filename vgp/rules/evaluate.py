@@ -269,7 +269,7 @@ class Evaluator:
                 if e.fv and is_static(e):
                     fn = _memoized(fn, tuple(sorted(e.fv)))
                 elif isinstance(e, ast.Aggregate | ast.IfExpr) and not _reads_the_descent(e):
-                    fn = _memoized_per_state(fn, tuple(sorted(e.fv)))
+                    fn = _memoized(fn, tuple(sorted(e.fv)), per_state=True)
             got = self._compiled[key] = fn
         return got  # type: ignore[return-value]
 
@@ -646,35 +646,23 @@ def _reads_the_descent(node: ast.Formula | ast.Expr) -> bool:
         ast.GoalKind.CURRENT, ast.GoalKind.STACK))
 
 
-def _memoized_per_state(fn: Val, variables: tuple[str, ...]) -> Val:
-    """``fn`` answered once per value of ``variables`` while the state stays the same: the
-    lifted engine's state counts its changes (``version``); other views are not memoized.
-    A decision asks for a stack's earliest retrieval once per candidate and per level."""
+def _memoized(fn: Val, variables: tuple[str, ...], per_state: bool = False) -> Val:
+    """``fn`` answered once per value of ``variables`` (a static expression's all), or with
+    ``per_state``, once per value while the state stays the same: the lifted engine's state
+    counts its changes (``version``); other views are then not memoized. A decision asks for
+    a stack's earliest retrieval once per candidate and per level."""
     memo: dict[tuple[str, ...], float | None] = {}
     seen: list[Any] = [None, None]  # (the state, its version) the memo is for
 
-    def memo_state_val(env: Env, view: View) -> float | None:
-        facts = view.facts
-        version = getattr(facts, "version", None)
-        if version is None:
-            return fn(env, view)
-        if seen[1] != version or seen[0] is not facts:
-            memo.clear()
-            seen[0], seen[1] = facts, version
-        key = tuple([env[v] for v in variables])
-        try:
-            return memo[key]
-        except KeyError:
-            out = memo[key] = fn(env, view)
-            return out
-    return memo_state_val
-
-
-def _memoized(fn: Val, variables: tuple[str, ...]) -> Val:
-    """``fn`` answered once per value of ``variables`` (a static expression's all)."""
-    memo: dict[tuple[str, ...], float | None] = {}
-
     def memo_val(env: Env, view: View) -> float | None:
+        if per_state:
+            facts = view.facts
+            version = getattr(facts, "version", None)
+            if version is None:
+                return fn(env, view)
+            if seen[1] != version or seen[0] is not facts:
+                memo.clear()
+                seen[0], seen[1] = facts, version
         key = tuple([env[v] for v in variables])
         try:
             return memo[key]

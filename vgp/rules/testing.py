@@ -43,6 +43,8 @@ from vgp.rules.sexp import Num, SList, Sym, describe, read
 
 AtomText = str | Sequence[str]  # "(on a c-0-0) (empty c-1-1)" or a list of such
 FunctionKey = tuple[str, tuple[str, ...]]
+# A test's numeric functions: {"(dist a b)": 50, ...} or a callable (name, args) -> value.
+Functions = Mapping[Any, float] | Callable[[str, tuple[str, ...]], float | None] | None
 
 
 @dataclass(frozen=True)
@@ -166,7 +168,7 @@ class _Functions(Mapping[FunctionKey, float]):
 
 
 def _functions(
-    given: Mapping[Any, float] | Callable[[str, tuple[str, ...]], float | None] | None,
+    given: Functions,
     symmetric: Iterable[str],
 ) -> _Functions:
     if given is None:
@@ -207,7 +209,7 @@ def _build(
     domain: str | Path, choice: Choice | None, state: AtomText, candidates: Sequence[str],
     goals: AtomText | None, goal: str | None, stack: AtomText | None,
     objects: Mapping[str, Any] | None,
-    functions: Mapping[Any, float] | Callable[[str, tuple[str, ...]], float | None] | None,
+    functions: Functions,
     symmetric: Iterable[str],
 ) -> _Built:
     from vgp.gps.from_up import task_from_up
@@ -288,7 +290,7 @@ def decide(
     state: AtomText, candidates: Sequence[str], goals: AtomText | None = None,
     goal: str | None = None, stack: AtomText | None = None,
     objects: Mapping[str, Any] | None = None,
-    functions: Mapping[Any, float] | Callable[[str, tuple[str, ...]], float | None] | None = None,
+    functions: Functions = None,
     symmetric: Iterable[str] = (),
 ) -> RuleOutcome:
     """Run the rules of ``rules`` for one choice on a hand-built state.
@@ -335,7 +337,7 @@ def decide(
 def lower_bound(
     rules: str | Path | RuleSet, domain: str | Path, *, state: AtomText,
     goals: AtomText | None = None, objects: Mapping[str, Any] | None = None,
-    functions: Mapping[Any, float] | Callable[[str, tuple[str, ...]], float | None] | None = None,
+    functions: Functions = None,
     symmetric: Iterable[str] = (),
 ) -> float | None:
     """The value of the rule file's ``(:lower-bound E)`` on a hand-built state (None where
@@ -367,7 +369,7 @@ def check_rule(
     state: AtomText, candidates: Sequence[str], goals: AtomText | None = None,
     goal: str | None = None, stack: AtomText | None = None,
     objects: Mapping[str, Any] | None = None,
-    functions: Mapping[Any, float] | Callable[[str, tuple[str, ...]], float | None] | None = None,
+    functions: Functions = None,
     symmetric: Iterable[str] = (),
 ) -> RuleOutcome:
     """What the single rule ``rule`` of a rule file decides on a hand-built state (the other
@@ -385,7 +387,7 @@ def check_rules(
     state: AtomText, candidates: Sequence[str], goals: AtomText | None = None,
     goal: str | None = None, stack: AtomText | None = None,
     objects: Mapping[str, Any] | None = None,
-    functions: Mapping[Any, float] | Callable[[str, tuple[str, ...]], float | None] | None = None,
+    functions: Functions = None,
     symmetric: Iterable[str] = (),
 ) -> RuleOutcome:
     """What all the rules of a file for ``choice`` decide together on a hand-built state."""
