@@ -20,7 +20,10 @@ Each instance (benchmarks/caserta, read as vgp import-brp does) is planned by:
   ``--fd-classes`` only;
 - ``minmax``: no planner, the min-max heuristic played on the stacks in plain Python — what
   the rules' first plan should equal move for move (tests/rules/test_port_rules.py checks it),
-  and a yardstick on classes whose grounding does not finish.
+  and a yardstick on classes whose grounding does not finish;
+- ``pilot`` / ``beam``: no planner either, the pilot method and beam search (``--beam-width``)
+  over min-max completions, hand-written for this problem in plain Python
+  (``bench/brp_reference.py``): what the same language reaches without rules, and how fast.
 Every plan is replayed by the port model's own rules (``PortScenario.replay``, which shares no
 code with the PDDL) and its relocations counted there; a plan that does not replay is an error.
 Times: gps ``time`` is grounding + search (+ improvement), ``ground`` the grounding alone, both
@@ -45,6 +48,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from bench.brp_reference import beam, pilot  # noqa: E402
 from vgp.errors import PlanningError  # noqa: E402
 from vgp.gps.engine import plan  # noqa: E402
 from vgp.gps.ground import ground  # noqa: E402
@@ -63,7 +67,8 @@ CLASSES = ("3x3", "3x5", "4x4", "4x6", "5x4", "5x6", "5x8", "6x6", "10x10")
 # Best published heuristic class averages (ant colony, Jovanovic, Tuba & Voss 2019; see
 # benchmarks/caserta/README.md) for the classes without optima in optima.tsv.
 ACO = {"5x6": 22.15, "5x8": 27.73, "6x6": 31.05, "10x10": 113.45}
-PLANNERS = ("rules", "anytime", "lifted", "lifted-anytime", "norules", "fd", "fd-opt", "minmax")
+PLANNERS = ("rules", "anytime", "lifted", "lifted-anytime", "norules", "fd", "fd-opt", "minmax",
+            "pilot", "beam")
 
 
 @dataclass
@@ -137,11 +142,13 @@ def run_lifted(sc: PortScenario, problem: Problem, rules: RuleSet, time_limit: f
                first=res.first_cost, nodes=int(res.search.get("nodes", 0)) or None)
 
 
-def run_min_max(sc: PortScenario, path: Path) -> Row:
+def run_reference(sc: PortScenario, path: Path, heuristic: Callable[[list[list[int]], int], int]
+                  ) -> Row:
+    """A hand-written heuristic on the stacks (its time includes reading the file)."""
     start = time.monotonic()
     stacks = parse_caserta(path.read_text(encoding="utf-8"), path)
-    moves = min_max_relocations(stacks, sc.max_height)
-    return Row(sc.name, "", "minmax", "solved", moves, time.monotonic() - start)
+    moves = heuristic(stacks, sc.max_height)
+    return Row(sc.name, "", "", "solved", moves, time.monotonic() - start)
 
 
 def run_fd(sc: PortScenario, problem: Problem, planner: str, time_limit: float) -> Row:
@@ -162,6 +169,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="[s] time limit of the anytime runs (vgp solve --anytime --time-limit)")
     ap.add_argument("--lifted-nodes", type=int, default=None, metavar="N",
                     help="lifted-anytime: stop after N expansions (deterministic)")
+    ap.add_argument("--beam-width", type=int, default=20, help="of the hand-written beam")
     ap.add_argument("--planners", default=",".join(PLANNERS))
     ap.add_argument("--fd-classes", default="3x3,3x5,4x4")
     ap.add_argument("--quiet", action="store_true", help="only the summary")
@@ -185,7 +193,10 @@ def main(argv: list[str] | None = None) -> int:
         "norules": lambda sc, pb, _: run_gps(sc, pb, None, args.time_limit, None),
         "fd": lambda sc, pb, _: run_fd(sc, pb, "fd", args.time_limit),
         "fd-opt": lambda sc, pb, _: run_fd(sc, pb, "fd-opt", args.time_limit),
-        "minmax": lambda sc, pb, path: run_min_max(sc, path),
+        "minmax": lambda sc, pb, path: run_reference(sc, path, min_max_relocations),
+        "pilot": lambda sc, pb, path: run_reference(sc, path, pilot),
+        "beam": lambda sc, pb, path: run_reference(
+            sc, path, lambda st, h: beam(st, h, args.beam_width)),
     }
     rows: list[Row] = []
     if not args.quiet:

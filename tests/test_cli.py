@@ -235,12 +235,31 @@ def test_port_anytime_is_the_lifted_branch_and_bound(
     assert d["search"]["exhausted"] and (d["cost"], d["first_cost"]) == (7, 8)
 
 
+def test_a_lifted_descent_that_gives_up_proves_nothing(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import vgp.gps.lifted_solve as lifted_solve
+
+    port = str(ROOT / "tests/data/port/lifted_descent_gives_up.yaml")
+    code, out, _ = run(capsys, "solve", port, "--strategy", "lifted", "--json")
+    d = json.loads(out)
+    assert code == 1 and d["status"] == "gave-up"  # not "unsolvable": a plan exists
+    assert "no applicable action" in d["message"]
+    # where vgp itself chose the lifted engine (a task it deems too large to ground), the
+    # ground search takes over with the time left
+    monkeypatch.setattr(lifted_solve, "LIFTED_ABOVE", 0)
+    code, out, _ = run(capsys, "solve", port, "--json", "--time-limit", "20")
+    d = json.loads(out)
+    assert code == 0 and d["status"] == "solved" and d["valid"]
+    assert d["strategy"] == "dfs" and "no applicable action" in d["lifted"]
+    assert d["time_s"] >= d["lifted_s"] > 0
+
+
 def test_port_anytime_falls_back_to_the_ground_search(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    # when the lifted search has no plan (its descent gives up on some general ports),
-    # --anytime turns to the ground search with the time left; the lifted side is stubbed
-    # to fail here, as no shipped case makes it fail while the ground search succeeds
+    # when the lifted search has no plan, --anytime turns to the ground search with the
+    # time left; the lifted side is stubbed here, to see what it was asked
     import vgp.gps.lifted_solve as lifted_solve
     from vgp.solve import Outcome
 

@@ -397,6 +397,6 @@ def test_a_deep_descent_is_cut_not_a_recursion_error(monkeypatch: pytest.MonkeyP
     task = task_from_data(MIXED, generate(12, 12, 40, 4, seed=1).problem())
     monkeypatch.setattr(lifted, "MAX_DEPTH", 2)
     got = plan_lifted(task, None, time_limit=5)  # no rules: goal chains go deep
-    assert got.status in ("solved", "timeout", "unsolvable")
+    assert got.status in ("solved", "timeout", "gave-up")
     assert got.decisions.get("depth-limit", 0) > 0
-    assert got.status != "unsolvable" or "subgoals deep" in got.message
+    assert got.status != "gave-up" or "subgoals deep" in got.message

@@ -6,12 +6,15 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from vgp import __version__
 from vgp.errors import InputError, PlanningError, VgpError
+
+if TYPE_CHECKING:
+    from vgp.solve import Outcome
 
 EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -60,15 +63,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
         quarter = args.time_limit / 4 if bounded and args.anytime_budget is None else None
         out = solve_lifted(problem, policy.rules if policy else None, args.time_limit,
                            anytime=anytime, budget=args.anytime_budget, first_within=quarter)
-        if bounded and out.status != "solved":
-            # The lifted descent gives up on some general ports the ground search solves:
-            # that one, with the time left.
-            spent, tried = out.time_s, out.message
-            out = solve(problem, args.planner, max(0.0, args.time_limit - spent), strategy,
-                        anytime=anytime, policy=policy, anytime_budget=args.anytime_budget)
-            out.time_s += spent
-            out.extra["lifted"] = tried
-            out.extra["lifted_s"] = round(spent, 4)
+        left = args.time_limit - out.time_s
+        if (too_big or bounded) and out.status != "solved" and left > 0:
+            # The lifted descent is incomplete (it gives up on some general ports the ground
+            # search solves): where vgp chose it, the ground search gets the time left.
+            out = _ground_fallback(out, left, lambda t: solve(
+                problem, args.planner, t, strategy, anytime=anytime, policy=policy,
+                anytime_budget=args.anytime_budget))
     else:
         out = solve(problem, args.planner, args.time_limit, strategy, anytime=anytime,
                     policy=policy, anytime_budget=args.anytime_budget)
@@ -96,6 +97,21 @@ def cmd_solve(args: argparse.Namespace) -> int:
             sys.stdout.write(text)
         return EXIT_OK
     return EXIT_NO_PLAN
+
+
+def _ground_fallback(lifted: Outcome, left: float, search: Callable[[float], Outcome]
+                     ) -> Outcome:
+    """The ground search's outcome with ``left`` seconds, after the lifted one's; the lifted
+    outcome where the task is too large to ground."""
+    try:
+        out = search(left)
+    except PlanningError as e:  # beyond the grounding cap
+        lifted.message += f"; no ground search: {e}"
+        return lifted
+    out.time_s += lifted.time_s
+    out.extra["lifted"] = lifted.message
+    out.extra["lifted_s"] = round(lifted.time_s, 4)
+    return out
 
 
 def _too_big_to_ground(problem: Any) -> bool:

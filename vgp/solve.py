@@ -164,7 +164,9 @@ def load(inputs: list[str]) -> Problem:
 
 @dataclass
 class Outcome:
-    status: str  # solved | unsolvable | timeout | error
+    # solved | unsolvable (proven: the search space was exhausted) | gave-up (an incomplete
+    # search ended without a plan, which proves nothing) | timeout | error
+    status: str
     planner: str
     plan: list[Action]
     cost: int | None
@@ -238,7 +240,7 @@ def _plan_fd(problem: Problem, time_limit: float | None, planner: str) -> Outcom
             for ai in res.plan.actions
         ]
         return Outcome("solved", planner, plan, None, False, elapsed, nodes)
-    status = {"UNSOLVABLE_PROVEN": "unsolvable", "UNSOLVABLE_INCOMPLETELY": "unsolvable",
+    status = {"UNSOLVABLE_PROVEN": "unsolvable", "UNSOLVABLE_INCOMPLETELY": "gave-up",
               "TIMEOUT": "timeout", "MEMOUT": "error"}.get(name, "error")
     return Outcome(status, planner, [], None, False, elapsed, nodes, message=name.lower())
 

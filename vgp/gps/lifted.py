@@ -230,7 +230,7 @@ class _Prepared:
 
 @dataclass
 class LiftedResult:
-    status: str  # solved | unsolvable | timeout
+    status: str  # solved | gave-up (the descent found no action: no proof) | timeout | error
     plan: list[Action]
     cost: int | None
     time_s: float
@@ -426,7 +426,7 @@ class LiftedPlanner:
                 why = "no applicable action reached by the descent"
                 if self.counts.get("depth-limit"):
                     why += f" (branches cut at {MAX_DEPTH} subgoals deep)"
-                return "unsolvable", why
+                return "gave-up", why
             self.apply(*leaf)
             plan.append(leaf)
 

@@ -96,7 +96,7 @@ def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
     if cost is None:
         res.message = ("no plan among the rules' choices" if stats.exhausted
                        else "no plan within the limit")
-        res.status = "unsolvable" if stats.exhausted else "timeout"
+        res.status = "gave-up" if stats.exhausted else "timeout"
     else:
         actions = [Action(op.name, tuple(b[v] for v in op.variables)) for op, b in steps]
         ok, replayed, why = replay(task, actions)

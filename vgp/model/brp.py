@@ -123,25 +123,31 @@ def read_caserta(path: str | Path, max_height: int | None = None) -> PortScenari
 NEVER = 10**6  # an empty stack's earliest retrieval
 
 
+def min_max_order(piles: Sequence[Sequence[int]], s: int, max_height: int) -> list[int]:
+    """The stacks that can take the top of stack ``s``, best first by min-max (Caserta, Voss
+    & Sniedovich 2011): first the stacks whose earliest retrieval comes after the container's
+    own, the earliest such first; then the others, the latest earliest retrieval first; ties
+    by height, then position."""
+    b = piles[s][-1]
+
+    def key(j: int) -> tuple[int, int, int]:
+        e = min(piles[j], default=NEVER)
+        return (0, e, len(piles[j])) if e > b else (1, -e, len(piles[j]))
+
+    return sorted((j for j in range(len(piles)) if j != s and len(piles[j]) < max_height),
+                  key=key)
+
+
 def min_max_relocations(stacks: Sequence[Sequence[int]], max_height: int) -> int:
-    """Relocations of the min-max heuristic (Caserta, Voss & Sniedovich 2011) on the
-    restricted BRP: the topmost blocker of the next container goes to the stack whose
-    earliest retrieval is the earliest one after its own, else to the stack whose earliest
-    retrieval is the latest; ties by height. A baseline for benchmarks and tests (the
-    planner's own choices come from domains/port.rules)."""
+    """Relocations of the min-max heuristic on the restricted BRP: the topmost blocker of the
+    next container goes to the first stack of :func:`min_max_order`. A baseline for benchmarks
+    and tests (the planner's own choices come from domains/port.rules)."""
     piles = [list(s) for s in stacks]
     moves = 0
     for k in range(1, sum(len(s) for s in piles) + 1):
         s = next(i for i, p in enumerate(piles) if k in p)
         while piles[s][-1] != k:
-            b = piles[s].pop()
-
-            def key(j: int, b: int = b) -> tuple[int, int, int]:
-                e = min(piles[j], default=NEVER)
-                return (0, e, len(piles[j])) if e > b else (1, -e, len(piles[j]))
-
-            room = [j for j in range(len(piles)) if j != s and len(piles[j]) < max_height]
-            piles[min(room, key=key)].append(b)
+            piles[min_max_order(piles, s, max_height)[0]].append(piles[s].pop())
             moves += 1
         piles[s].pop()
     return moves

@@ -42,7 +42,7 @@ class ActionError(VgpError):
 class PlanResult:
     """A plan from the engine (not validated by unified-planning: the loop replays it)."""
 
-    status: str  # solved | unsolvable | timeout
+    status: str  # as vgp.solve.Outcome: solved | unsolvable | gave-up | timeout | error
     plan: list[Action] = field(default_factory=list)
     cost: float = 0.0  # the domain's metric, as the engine counts it
     time_s: float = 0.0
