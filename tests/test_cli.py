@@ -255,6 +255,29 @@ def test_a_lifted_descent_that_gives_up_proves_nothing(
     assert d["time_s"] >= d["lifted_s"] > 0
 
 
+def test_port_anytime_never_ends_above_the_ground_first_plan(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import vgp.gps.lifted_solve as lifted_solve
+
+    port = str(ROOT / "tests/data/port/ground_first_plan_is_cheaper.yaml")
+    code, out, _ = run(capsys, "solve", port, "--json")
+    default = json.loads(out)["cost"]
+
+    def anytime() -> dict[str, Any]:
+        code, out, _ = run(capsys, "solve", port, "--anytime", "--time-limit", "3", "--json")
+        d = json.loads(out)
+        assert code == 0 and d["valid"] and d["strategy"] == "lifted"
+        return d
+
+    monkeypatch.setattr(lifted_solve, "GROUND_S_PER_ACTION", 1.0)  # too dear to ground
+    assert anytime()["cost"] > default  # the lifted search alone: its own first plan
+    monkeypatch.setattr(lifted_solve, "GROUND_S_PER_ACTION", 0.0)
+    d = anytime()
+    assert d["cost"] <= default and d["first_cost"] == default
+    assert d["time_s"] < 3.5 and d["ground_first_s"] > 0
+
+
 def test_port_anytime_falls_back_to_the_ground_search(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -4,8 +4,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -14,7 +16,8 @@ from vgp import __version__
 from vgp.errors import InputError, PlanningError, VgpError
 
 if TYPE_CHECKING:
-    from vgp.solve import Outcome
+    from vgp.rules import RulePolicy
+    from vgp.solve import Outcome, Problem
 
 EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -57,19 +60,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
     bounded = auto and not too_big and anytime and policy is not None \
         and policy.rules.lower_bound is not None
     if args.planner == "gps" and (args.strategy == "lifted" or too_big or bounded):
-        from vgp.gps.lifted_solve import solve_lifted
-
-        # A budget run must not depend on the clock: it waits for the lifted first plan.
-        quarter = args.time_limit / 4 if bounded and args.anytime_budget is None else None
-        out = solve_lifted(problem, policy.rules if policy else None, args.time_limit,
-                           anytime=anytime, budget=args.anytime_budget, first_within=quarter)
-        left = args.time_limit - out.time_s
-        if (too_big or bounded) and out.status != "solved" and left > 0:
-            # The lifted descent is incomplete (it gives up on some general ports the ground
-            # search solves): where vgp chose it, the ground search gets the time left.
-            out = _ground_fallback(out, left, lambda t: solve(
-                problem, args.planner, t, strategy, anytime=anytime, policy=policy,
-                anytime_budget=args.anytime_budget))
+        out = _solve_lifted(problem, args, policy, strategy, anytime,
+                            chosen=too_big or bounded,
+                            clocked=bounded and args.anytime_budget is None)
     else:
         out = solve(problem, args.planner, args.time_limit, strategy, anytime=anytime,
                     policy=policy, anytime_budget=args.anytime_budget)
@@ -97,6 +90,44 @@ def cmd_solve(args: argparse.Namespace) -> int:
             sys.stdout.write(text)
         return EXIT_OK
     return EXIT_NO_PLAN
+
+
+def _solve_lifted(problem: Problem, args: argparse.Namespace, policy: RulePolicy | None,
+                  strategy: str, anytime: bool, chosen: bool, clocked: bool) -> Outcome:
+    """The lifted engine's outcome; ``chosen``: vgp chose it (the user did not), so the
+    ground engine helps where it is incomplete; ``clocked``: an anytime run against the clock,
+    not a budget (a budget run must not depend on the clock: it waits for the lifted first
+    plan)."""
+    from vgp.gps.lifted_solve import grounding_s, solve_lifted
+    from vgp.solve import solve
+
+    incumbent, spent = None, 0.0
+    if clocked and grounding_s(problem.task) <= args.time_limit / 5:
+        # Cheap to ground: the ground engine's first plan (its own tie-breaks, then its
+        # shortcuts) is the incumbent, so that --anytime never ends above it.
+        t0 = time.monotonic()
+        with contextlib.suppress(PlanningError):  # beyond the grounding cap after all
+            first = solve(problem, args.planner, args.time_limit / 5, strategy,
+                          policy=policy, check=False)
+            if first.status == "unsolvable":  # proven: nothing to search for
+                return first
+            incumbent = first if first.status == "solved" else None
+        spent = time.monotonic() - t0
+    out = solve_lifted(problem, policy.rules if policy else None, args.time_limit - spent,
+                       anytime=anytime, budget=args.anytime_budget,
+                       first_within=args.time_limit / 4 if clocked else None,
+                       incumbent=incumbent)
+    left = args.time_limit - spent - out.time_s
+    if chosen and out.status != "solved" and left > 0:
+        # The lifted descent is incomplete (it gives up on some general ports the ground
+        # search solves): where vgp chose it, the ground search gets the time left.
+        out = _ground_fallback(out, left, lambda t: solve(
+            problem, args.planner, t, strategy, anytime=anytime, policy=policy,
+            anytime_budget=args.anytime_budget))
+    if spent:
+        out.time_s += spent
+        out.extra["ground_first_s"] = round(spent, 4)
+    return out
 
 
 def _ground_fallback(lifted: Outcome, left: float, search: Callable[[float], Outcome]
@@ -217,7 +248,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "search on the plan, probes at the rules' 2nd/3rd choices, weighted A*); "
                    "with rules, a first plan comes from the lifted descent before grounding "
                    "(first_plan_s in --json); with rules that declare a (:lower-bound ...) "
-                   "(the port's), the lifted branch and bound instead (--strategy lifted)")
+                   "(the port's), the lifted branch and bound instead (--strategy lifted), "
+                   "from the ground engine's first plan where grounding is cheap")
     s.add_argument("--anytime-budget", type=_positive_int, metavar="N",
                    help="gps: --anytime that stops after N plan rewrites (no weighted A*; "
                    "with --strategy lifted: N expansions), so the plan does not depend on "

@@ -75,18 +75,26 @@ class _Stop(Exception):
 def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
                         max_discrepancies: int | None = None,
                         max_nodes: int | None = None,
-                        first_within: float | None = None) -> LiftedResult:
+                        first_within: float | None = None,
+                        incumbent: list[Action] | None = None) -> LiftedResult:
     """:func:`discrepancy_search` from the rules' first plan (level 0: the lifted descent's
     choices) until ``time_limit`` seconds or ``max_nodes`` expansions; the plan is
     replayed. The first plan is the search's first dive, so its states' alternatives are
     generated once. ``first_within``: give up at that many seconds if there is no plan
-    yet (a caller with another planner to turn to)."""
+    yet (a caller with another planner to turn to). ``incumbent``: a plan found otherwise
+    (another engine's): only cheaper ones are searched for, and it is the result if none is
+    found."""
     start = time.monotonic()
+    known = None
+    if incumbent is not None:
+        ok, known, _ = replay(task, incumbent)
+        if not ok:
+            incumbent = known = None
     with gc_paused():
         lp = LiftedPlanner(task, rules)
         try:
             steps, cost, stats = discrepancy_search(
-                lp, None, None, lp.lower_bound, start + time_limit, max_discrepancies,
+                lp, None, known, lp.lower_bound, start + time_limit, max_discrepancies,
                 max_nodes, None if first_within is None else start + first_within)
         finally:
             lp.close()
@@ -99,6 +107,8 @@ def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
         res.status = "gave-up" if stats.exhausted else "timeout"
     else:
         actions = [Action(op.name, tuple(b[v] for v in op.variables)) for op, b in steps]
+        if not steps and incumbent is not None:  # nothing cheaper than the incumbent
+            actions = incumbent
         ok, replayed, why = replay(task, actions)
         res.plan, res.cost, res.steps, res.valid = actions, cost, len(actions), ok
         res.status = "solved"
@@ -117,8 +127,9 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step] | None, cost: int | N
     """A plan cheaper than ``plan`` (of ``cost``) if the search finds one by ``deadline``
     (or within ``max_nodes`` expansions: then the result does not depend on the clock if
     the deadline is not reached first); without a plan, level 0 (the rules' own choices)
-    finds the first (by ``first_deadline``, if given). The planner must stand at the
-    initial state, and is left there."""
+    finds the first (by ``first_deadline``, if given), a cheaper one than ``cost`` if that
+    is given (then the result's plan is empty where none is cheaper). The planner must
+    stand at the initial state, and is left there."""
     task = lp.task
     statics = task.static_predicates()
     facts: set[Atom] = {a for a in lp.state.atoms if a[0] not in statics}

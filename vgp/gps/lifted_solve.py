@@ -16,6 +16,7 @@ from vgp.solve import Outcome, Problem
 # (grounding costs about 35 us an action, boards and bays alike):
 # the ground engine takes 5.6 s on a 20x20 board (160,000 arm moves), the lifted one 0.2 s.
 LIFTED_ABOVE = 100_000
+GROUND_S_PER_ACTION = 35e-6  # the estimate's upper end (general ports: about 10 us)
 
 
 def ground_size(task: Task) -> int:
@@ -68,16 +69,24 @@ def prefer_lifted(task: Task) -> bool:
     return ground_size(task) > LIFTED_ABOVE
 
 
+def grounding_s(task: Task) -> float:
+    """About how long grounding ``task`` would take, from :func:`ground_size`."""
+    return ground_size(task) * GROUND_S_PER_ACTION
+
+
 def solve_lifted(problem: Problem, rules: RuleSet | None, time_limit: float | None,
                  commit: bool = False, anytime: bool = False,
-                 budget: int | None = None, first_within: float | None = None) -> Outcome:
+                 budget: int | None = None, first_within: float | None = None,
+                 incumbent: Outcome | None = None) -> Outcome:
     """Plan without grounding; ``valid`` is the replay's verdict (``validated_by`` says so).
     ``anytime``: improve the first plan by branch and bound over the rules' choices until
     the time limit (or ``budget`` expansions), giving up at ``first_within`` seconds
-    without a plan."""
+    without a plan; from ``incumbent``'s plan, if given (another search's: only cheaper
+    plans are searched for)."""
     if anytime and time_limit is not None:
         res = plan_lifted_anytime(problem.task, rules, time_limit, max_nodes=budget,
-                                  first_within=first_within)
+                                  first_within=first_within,
+                                  incumbent=incumbent.plan if incumbent else None)
     else:
         res = plan_lifted(problem.task, rules, time_limit, commit=commit)
     extra: dict[str, object] = {"strategy": "lifted", "validated_by": "vgp replay",
