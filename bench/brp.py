@@ -76,7 +76,7 @@ class Row:
     cls: str
     instance: str
     planner: str
-    status: str  # solved | timeout | unsolvable | error
+    status: str  # solved | timeout | unsolvable | gave-up | error
     relocations: int | None
     time_s: float
     ground_s: float | None = None

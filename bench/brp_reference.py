@@ -61,7 +61,8 @@ def pilot(stacks: Sequence[Sequence[int]], max_height: int) -> int:
             piles[j].pop()
             if best is None or v < best[0]:
                 best = (v, j)
-        assert best is not None, "a restricted BRP bay of max height T + 2 always has room"
+        if best is None:
+            raise ValueError("no stack has room for a relocation")
         piles[best[1]].append(b)
         moves += 1
         k, s = retrieve(piles, k)
@@ -86,6 +87,8 @@ def beam(stacks: Sequence[Sequence[int]], max_height: int, width: int) -> int:
                 child[j].append(child[s].pop())
                 k2, s2 = retrieve(child, k)
                 scored.append((completion(child, k2, max_height), i, rank, child, k2, s2))
+        if not scored:
+            raise ValueError("no stack has room for a relocation")
         scored.sort(key=lambda t: t[:3])
         seen: set[tuple[tuple[int, ...], ...]] = set()
         layer = []

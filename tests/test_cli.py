@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -255,27 +256,27 @@ def test_a_lifted_descent_that_gives_up_proves_nothing(
     assert d["time_s"] >= d["lifted_s"] > 0
 
 
-def test_port_anytime_never_ends_above_the_ground_first_plan(
-    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+def test_port_anytime_starts_from_the_ground_first_plan(
+    capsys: pytest.CaptureFixture[str]
 ) -> None:
-    import vgp.gps.lifted_solve as lifted_solve
-
+    # where grounding is cheap against the limit, the lifted branch and bound starts from the
+    # ground engine's first plan (2442 after its shortcuts); from its own (2667) it does not
+    # get there in seconds: at 1 s grounding is estimated too dear, and it stays above
     port = str(ROOT / "tests/data/port/ground_first_plan_is_cheaper.yaml")
-    code, out, _ = run(capsys, "solve", port, "--json")
-    default = json.loads(out)["cost"]
+    _, out, _ = run(capsys, "solve", port, "--json")
+    plain = json.loads(out)
 
-    def anytime() -> dict[str, Any]:
-        code, out, _ = run(capsys, "solve", port, "--anytime", "--time-limit", "3", "--json")
-        d = json.loads(out)
+    def anytime(limit: str) -> dict[str, Any]:
+        code, out, _ = run(capsys, "solve", port, "--anytime", "--time-limit", limit, "--json")
+        d: dict[str, Any] = json.loads(out)
         assert code == 0 and d["valid"] and d["strategy"] == "lifted"
         return d
 
-    monkeypatch.setattr(lifted_solve, "GROUND_S_PER_ACTION", 1.0)  # too dear to ground
-    assert anytime()["cost"] > default  # the lifted search alone: its own first plan
-    monkeypatch.setattr(lifted_solve, "GROUND_S_PER_ACTION", 0.0)
-    d = anytime()
-    assert d["cost"] <= default and d["first_cost"] == default
-    assert d["time_s"] < 3.5 and d["ground_first_s"] > 0
+    alone = anytime("1")
+    assert "ground_first_s" not in alone and alone["cost"] > plain["cost"]
+    d = anytime("4")
+    assert d["cost"] <= plain["cost"] and d["first_cost"] == plain["first_cost"]
+    assert 0 < d["ground_first_s"] < d["time_s"] < 4.5
 
 
 def test_port_anytime_falls_back_to_the_ground_search(
@@ -304,3 +305,23 @@ def test_port_anytime_falls_back_to_the_ground_search(
     assert d["time_s"] >= d["lifted_s"] == 0.5  # both searches' time
     run(capsys, "solve", str(bay), "--anytime-budget", "50", "--json")
     assert asked[-1] is None  # a budget run waits for the lifted plan: no clock in it
+
+
+@pytest.mark.parametrize("argv", [
+    ("solve", DEMO, "--time-limit", "-1"),
+    ("solve", DEMO, "--time-limit", "nan"),
+    ("solve", DEMO, "--time-limit", "soon"),
+    ("generate", "mixed-pieces", "--cell-size", "0"),
+    ("execute", DEMO, "--time-limit", "0"),
+    ("run", DEMO, "--symbolic", "--improve", "-2"),
+    ("experiment", "--symbolic", "--time-weight", "inf"),
+    ("stats", "--history", "0"),
+])
+def test_a_bad_number_is_one_line_and_exit_2(
+    capsys: pytest.CaptureFixture[str], argv: tuple[str, ...]
+) -> None:
+    with pytest.raises(SystemExit) as bad:
+        main(list(argv))
+    err = capsys.readouterr().err.strip()
+    assert bad.value.code == 2 and len(err.splitlines()) == 1 and "Traceback" not in err
+    assert argv[-2] in err

@@ -4,6 +4,7 @@ an action, the descent's alternatives, the rule file's lower bound."""
 from __future__ import annotations
 
 import csv
+import dataclasses
 import time
 from pathlib import Path
 
@@ -186,3 +187,25 @@ def test_a_deadline_inside_the_first_expansion_ends_the_search_cleanly() -> None
                                            time.monotonic() - 1)
     assert (cost, stats.nodes, stats.levels) == (first.cost, 0, 0) and plan == steps
     assert lp.state.atoms == set(task.init)
+
+
+def test_an_incumbent_is_kept_unless_the_search_beats_it() -> None:
+    _, task = port_task(caserta("4x4", 3))  # min-max 11, the optimum 10
+    best = plan_lifted_anytime(task, RULES, 5, max_nodes=3000)
+    assert best.search["exhausted"] and best.cost == optimum("4x4", 3)
+    # from the optimum: nothing cheaper exists, the incumbent itself comes back
+    again = plan_lifted_anytime(task, RULES, 5, max_nodes=3000, incumbent=best.plan)
+    assert again.status == "solved" and again.plan == best.plan and again.cost == best.cost
+    assert again.search["improved"] == 0 and again.first_cost == best.cost
+    # from a worse plan (min-max's): the search improves on it
+    first = plan_lifted(task, RULES, 5)
+    assert first.cost is not None and first.cost > best.cost
+    up = plan_lifted_anytime(task, RULES, 5, max_nodes=3000, incumbent=first.plan)
+    assert up.cost == best.cost and up.search["improved"] > 0 and up.first_cost == first.cost
+
+
+def test_a_goal_that_holds_already_needs_the_empty_plan() -> None:
+    _, task = port_task([[1], [2]])
+    done = dataclasses.replace(task, goal=(), goal_neg=())
+    res = plan_lifted_anytime(done, RULES, 1)
+    assert (res.status, res.plan, res.cost, res.search["exhausted"]) == ("solved", [], 0, True)

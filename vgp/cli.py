@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from vgp import __version__
+from vgp.argtypes import positive_float, positive_int
 from vgp.errors import InputError, PlanningError, VgpError
 
 if TYPE_CHECKING:
@@ -127,6 +128,8 @@ def _solve_lifted(problem: Problem, args: argparse.Namespace, policy: RulePolicy
     if spent:
         out.time_s += spent
         out.extra["ground_first_s"] = round(spent, 4)
+    if incumbent is not None and "first_cost" in incumbent.extra:  # the search began there
+        out.extra["first_cost"] = incumbent.extra["first_cost"]
     return out
 
 
@@ -198,16 +201,6 @@ def cmd_import_brp(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _positive_int(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        n = 0
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"a whole number >= 1, not {text!r}")
-    return n
-
-
 def build_parser() -> argparse.ArgumentParser:
     from vgp.gps.engine import STRATEGIES
     from vgp.solve import PLANNERS
@@ -241,7 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
     rules.add_argument("--no-rules", action="store_true", help="plan without control rules")
     s.add_argument("--trace", action="store_true",
                    help="print every decision: candidates and the rules that fired")
-    s.add_argument("--time-limit", type=float, default=60.0, metavar="S",
+    s.add_argument("--time-limit", type=positive_float, default=60.0, metavar="S",
                    help="seconds (default 60)")
     s.add_argument("--anytime", action="store_true",
                    help="gps: keep improving the first plan until the time limit (local "
@@ -250,7 +243,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "(first_plan_s in --json); with rules that declare a (:lower-bound ...) "
                    "(the port's), the lifted branch and bound instead (--strategy lifted), "
                    "from the ground engine's first plan where grounding is cheap")
-    s.add_argument("--anytime-budget", type=_positive_int, metavar="N",
+    s.add_argument("--anytime-budget", type=positive_int, metavar="N",
                    help="gps: --anytime that stops after N plan rewrites (no weighted A*; "
                    "with --strategy lifted: N expansions), so the plan does not depend on "
                    "the machine's load when the time limit is not reached first")
@@ -277,7 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     gm.add_argument("--cols", type=int, default=4)
     gm.add_argument("--blocks", type=int, default=6)
     gm.add_argument("--labels", type=int, default=3, help="distinct letters")
-    gm.add_argument("--cell-size", type=float, default=0.05, help="metres between cells")
+    gm.add_argument("--cell-size", type=positive_float, default=0.05, help="metres between cells")
     gm.add_argument("--seed", type=int, default=0)
     gm.add_argument("-o", "--output", metavar="FILE")
     gp = gs.add_parser("port", help="random port scenario")

@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from vgp.argtypes import positive_float
 from vgp.errors import InputError, VgpError
 from vgp.exec.video import Frames
 
@@ -48,16 +49,6 @@ def _frame_size(text: str) -> tuple[int, int]:
     return int(m[1]), int(m[2])
 
 
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be positive, not {text}")
-    return value
-
-
 def add_execute_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``execute`` to the CLI's subparsers (the caller has set their parser class)."""
     p: argparse.ArgumentParser = subparsers.add_parser(
@@ -78,9 +69,9 @@ def add_execute_parser(subparsers: Any) -> argparse.ArgumentParser:
                    "vacuum (probabilities per step), drift (rad/s), offset (m); port knock, "
                    "vacuum, drift. Default: none")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--time-limit", type=float, default=60.0, metavar="S",
+    p.add_argument("--time-limit", type=positive_float, default=60.0, metavar="S",
                    help="planning seconds (default 60)")
-    p.add_argument("--fps", type=_positive, default=10.0, help="video frames per simulated "
+    p.add_argument("--fps", type=positive_float, default=10.0, help="video frames per simulated "
                    "second, played back at that rate (default 10; each frame renders both "
                    "cameras, about 60 ms at 480x360)")
     p.add_argument("--frame-size", type=_frame_size, default=(480, 360), metavar="WxH",

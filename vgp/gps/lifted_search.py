@@ -107,7 +107,7 @@ def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
         res.status = "gave-up" if stats.exhausted else "timeout"
     else:
         actions = [Action(op.name, tuple(b[v] for v in op.variables)) for op, b in steps]
-        if not steps and incumbent is not None:  # nothing cheaper than the incumbent
+        if not steps and incumbent is not None and cost == known:  # nothing cheaper
             actions = incumbent
         ok, replayed, why = replay(task, actions)
         res.plan, res.cost, res.steps, res.valid = actions, cost, len(actions), ok
@@ -249,8 +249,12 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step] | None, cost: int | N
     lp.deadline = deadline if first_deadline is None or best < math.inf else min(
         deadline, first_deadline)
     try:
+        if lp.goals_hold():  # nothing to do: the empty plan
+            best_plan, best, stats.exhausted = [], 0, True
+            if stats.first_cost is None:
+                stats.first_cost = 0
         d = 0 if plan is None else 1
-        while max_discrepancies is None or d <= max_discrepancies:
+        while not stats.exhausted and (max_discrepancies is None or d <= max_discrepancies):
             if not level(d):
                 stats.exhausted = True
                 stats.levels += 1

@@ -14,6 +14,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from vgp.argtypes import non_negative_float, positive_float, positive_int, probability
 from vgp.errors import InputError
 
 DECISION_BUDGET_S = 0.05  # = vgp.replan.replanner.DECISION_BUDGET_S, not imported: kept light
@@ -21,36 +22,17 @@ DECISION_BUDGET_S = 0.05  # = vgp.replan.replanner.DECISION_BUDGET_S, not import
 POLICY_CHOICES = ("replan", "repair", "paper", "learned", "oracle")
 
 
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0.0 <= value < float("inf"):
-        raise argparse.ArgumentTypeError(f"seconds, at least 0, not {value}")
-    return value
-
-
-def _probability(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"a probability per step in [0, 1], not {value}")
-    return value
-
-
 def _common(p: argparse.ArgumentParser, db_help: str) -> None:
-    p.add_argument("--events", type=_probability, default=0.0, metavar="RATE",
+    p.add_argument("--events", type=probability, default=0.0, metavar="RATE",
                    help="probability per step of a random disturbance (default 0)")
     p.add_argument("--seed", type=int, default=0, help="seeds disturbances and thr's start")
     p.add_argument("--db", metavar="PATH", help=db_help)
-    p.add_argument("--time-limit", type=float, default=10.0, metavar="S",
+    p.add_argument("--time-limit", type=positive_float, default=10.0, metavar="S",
                    help="seconds per planner call (default 10)")
-    p.add_argument("--time-weight", type=float, default=None, metavar="MM_PER_S",
+    p.add_argument("--time-weight", type=non_negative_float, default=None, metavar="MM_PER_S",
                    help="planning time's weight in the total cost (default 200 mm/s)")
-    p.add_argument("--decision-budget", type=_seconds, default=DECISION_BUDGET_S, metavar="S",
+    p.add_argument("--decision-budget", type=non_negative_float, default=DECISION_BUDGET_S,
+                   metavar="S",
                    help="learned policy: plan a further alternative only while the decision "
                    f"is expected to stay within S seconds (default {DECISION_BUDGET_S}; "
                    "0: no cap)")
@@ -69,7 +51,7 @@ def add_replan_parsers(sub: Any) -> None:
                    help="no physics or vision: steps and disturbances act on the symbolic state")
     r.add_argument("--policy", choices=POLICY_CHOICES, default="learned",
                    help="how to choose an alternative (default: learned)")
-    r.add_argument("--improve", type=float, default=0.0, metavar="S",
+    r.add_argument("--improve", type=non_negative_float, default=0.0, metavar="S",
                    help="after the run, improve the plan from the start by anytime search "
                    "for S seconds and file it in the plan base (default 0: no)")
     _common(r, "plan base file (default: plans.sqlite in the user's data directory)")
@@ -92,7 +74,7 @@ def add_replan_parsers(sub: Any) -> None:
     x.add_argument("--blocks", type=int, default=8)
     x.add_argument("--labels", type=int, default=3)
     x.add_argument("--plot", metavar="OUT.png", help="threshold and costs over episodes")
-    x.add_argument("--improve", type=float, default=1.0, metavar="S",
+    x.add_argument("--improve", type=non_negative_float, default=1.0, metavar="S",
                    help="offline anytime improvement of each scenario's plan for the plan-base "
                    "policies, seconds, untimed (default 1; 0: none)")
     _common(x, "plan base file (default: a temporary one, so each experiment starts afresh)")
@@ -100,7 +82,7 @@ def add_replan_parsers(sub: Any) -> None:
 
     s = sub.add_parser("stats", help="the plan base's learned values and their history")
     s.add_argument("--db", metavar="PATH", help="plan base file (default: the user's)")
-    s.add_argument("--history", type=int, default=5, metavar="N",
+    s.add_argument("--history", type=positive_int, default=5, metavar="N",
                    help="changes shown per value (default 5; 0: all)")
     s.add_argument("--json", action="store_true")
     s.set_defaults(func=cmd_stats)
