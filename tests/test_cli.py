@@ -277,6 +277,12 @@ def test_port_anytime_starts_from_the_ground_first_plan(
     d = anytime("4")
     assert d["cost"] <= plain["cost"] and d["first_cost"] == plain["first_cost"]
     assert 0 < d["ground_first_s"] < d["time_s"] < 4.5
+    # a budget run waits for the ground first plan (the time limit only ends it)
+    budget = [run(capsys, "solve", port, "--anytime-budget", "100", "--json")[1]
+              for _ in range(2)]
+    b = json.loads(budget[0])
+    assert b["cost"] <= plain["cost"] and "ground_first_s" in b
+    assert b["plan"] == json.loads(budget[1])["plan"]
 
 
 def test_port_anytime_falls_back_to_the_ground_search(

@@ -61,9 +61,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     bounded = auto and not too_big and anytime and policy is not None \
         and policy.rules.lower_bound is not None
     if args.planner == "gps" and (args.strategy == "lifted" or too_big or bounded):
-        out = _solve_lifted(problem, args, policy, strategy, anytime,
-                            chosen=too_big or bounded,
-                            clocked=bounded and args.anytime_budget is None)
+        out = _solve_lifted(problem, args, policy, strategy, anytime, too_big, bounded)
     else:
         out = solve(problem, args.planner, args.time_limit, strategy, anytime=anytime,
                     policy=policy, anytime_budget=args.anytime_budget)
@@ -94,21 +92,24 @@ def cmd_solve(args: argparse.Namespace) -> int:
 
 
 def _solve_lifted(problem: Problem, args: argparse.Namespace, policy: RulePolicy | None,
-                  strategy: str, anytime: bool, chosen: bool, clocked: bool) -> Outcome:
-    """The lifted engine's outcome; ``chosen``: vgp chose it (the user did not), so the
-    ground engine helps where it is incomplete; ``clocked``: an anytime run against the clock,
-    not a budget (a budget run must not depend on the clock: it waits for the lifted first
-    plan)."""
+                  strategy: str, anytime: bool, too_big: bool, bounded: bool) -> Outcome:
+    """The lifted engine's outcome, asked for or chosen by vgp: ``too_big`` to ground, or
+    ``bounded``: an anytime run with rules that declare a lower bound. Where vgp chose it,
+    the ground engine helps where the lifted one is incomplete."""
     from vgp.gps.lifted_solve import grounding_s, solve_lifted
     from vgp.solve import solve
 
+    # A budget run must not depend on the clock: it waits for each first plan (the time
+    # limit only ends it), where a run against the clock gives up on them in time.
+    clocked = bounded and args.anytime_budget is None
     incumbent, spent = None, 0.0
-    if clocked and grounding_s(problem.task) <= args.time_limit / 5:
+    if bounded and grounding_s(problem.task) <= args.time_limit / 5:
         # Cheap to ground: the ground engine's first plan (its own tie-breaks, then its
-        # shortcuts) is the incumbent, so that --anytime never ends above it.
+        # shortcuts) is the incumbent, so that --anytime does not end above it.
         t0 = time.monotonic()
         with contextlib.suppress(PlanningError):  # beyond the grounding cap after all
-            first = solve(problem, args.planner, args.time_limit / 5, strategy,
+            first = solve(problem, args.planner,
+                          args.time_limit / 5 if clocked else args.time_limit, strategy,
                           policy=policy, check=False)
             if first.status == "unsolvable":  # proven: nothing to search for
                 return first
@@ -119,7 +120,7 @@ def _solve_lifted(problem: Problem, args: argparse.Namespace, policy: RulePolicy
                        first_within=args.time_limit / 4 if clocked else None,
                        incumbent=incumbent)
     left = args.time_limit - spent - out.time_s
-    if chosen and out.status != "solved" and left > 0:
+    if (too_big or bounded) and out.status != "solved" and left > 0:
         # The lifted descent is incomplete (it gives up on some general ports the ground
         # search solves): where vgp chose it, the ground search gets the time left.
         out = _ground_fallback(out, left, lambda t: solve(
