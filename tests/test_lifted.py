@@ -11,7 +11,8 @@ import pytest
 
 from vgp.cli import main
 from vgp.gps.engine import plan
-from vgp.gps.lifted import LiftedPlanner, LiftedState, plan_lifted, replay
+from vgp.gps.ground import ground
+from vgp.gps.lifted import LiftedPlanner, LiftedState, plan_lifted, possible_operators, replay
 from vgp.gps.lifted_solve import ground_size, prefer_lifted
 from vgp.model.mixed_pieces import CellDistances, cell_name, generate
 from vgp.model.plan import Action
@@ -400,3 +401,14 @@ def test_a_deep_descent_is_cut_not_a_recursion_error(monkeypatch: pytest.MonkeyP
     assert got.status in ("solved", "timeout", "gave-up")
     assert got.decisions.get("depth-limit", 0) > 0
     assert got.status != "gave-up" or "subgoals deep" in got.message
+
+
+def test_operators_no_instance_of_can_ever_apply_are_not_counted() -> None:
+    # an unrestricted port never aims at a target, so no restricted relocation applies:
+    # the estimate is the grounding's size up to the instances reachability drops
+    task = load([str(ROOT / "tests/data/port/ground_first_plan_is_cheaper.yaml")]).task
+    names = {op.name for op in possible_operators(task)}
+    assert not any(n.endswith("-restricted") or n.startswith("aim-") for n in names)
+    assert {"relocate-small", "relocate-large", "retrieve-small", "insert-small"} <= names
+    actual = len(ground(task).actions)
+    assert actual <= ground_size(task) <= 1.25 * actual

@@ -307,9 +307,8 @@ class LiftedPlanner:
         # An instance whose static precondition is false can never apply (grounding drops
         # it): the operator's static preconditions constrain its candidates from the start.
         statics = task.static_predicates()
-        static_facts = frozenset(a for a in task.init if a[0] in statics)
-        static_preds = frozenset(a[0] for a in static_facts)
         self._static_conds: dict[str, tuple[ast.Formula, ...]] = {}
+        possible = {op.name for op in possible_operators(task)}
         for op in task.operators:
             names = dict(self._ops[op.name][1])
             conds: list[ast.Formula] = []
@@ -321,8 +320,7 @@ class LiftedPlanner:
                 conds.append(a if positive else ast.Not(a, a.fv))
             self._static_conds[op.name] = tuple(conds)
             canon = tuple(names.values())
-            if not may_apply(op, statics, static_facts, static_preds) or any(
-                    t is not None and not task.objects_of(t) for _, t in op.params):
+            if op.name not in possible:
                 continue  # never a candidate (a bay without large containers moves none)
             for p, positive in [(p, True) for p in op.add] + [(p, False) for p in op.delete]:
                 eff = tuple(_op_var(op.name, t) if is_var(t) else t for t in p[1:])
@@ -1430,6 +1428,30 @@ def may_apply(op: Operator, statics: frozenset[str], facts: frozenset[Atom],
             return False
     return not any(p[0] in statics and not any(is_var(t) for t in p[1:]) and p in facts
                    for p in op.neg)
+
+
+def possible_operators(task: Task) -> list[Operator]:
+    """The operators some instance of which may apply, in the task's order: static
+    preconditions that can hold (:func:`may_apply`), objects of every parameter's type, and
+    fluent preconditions over predicates that hold initially or that another such operator
+    adds (reachability at the level of predicates: an unrestricted port never aims at a
+    target, so no restricted relocation applies)."""
+    statics = task.static_predicates()
+    static_facts = frozenset(a for a in task.init if a[0] in statics)
+    preds = frozenset(a[0] for a in static_facts)
+    ops = [op for op in task.operators if may_apply(op, statics, static_facts, preds)
+           and all(t is None or task.objects_of(t) for _, t in op.params)]
+    reached = {a[0] for a in task.init}
+    kept: set[str] = set()
+    grown = True
+    while grown:
+        grown = False
+        for op in ops:
+            if op.name not in kept and all(p[0] in reached for p in op.pre):
+                kept.add(op.name)
+                reached.update(p[0] for p in op.add)
+                grown = True
+    return [op for op in ops if op.name in kept]
 
 
 def _op_var(op: str, v: str) -> str:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from vgp.gps.lifted import may_apply, plan_lifted
+from vgp.gps.lifted import plan_lifted, possible_operators
 from vgp.gps.lifted_search import plan_lifted_anytime
 from vgp.gps.task import Task, is_var
 from vgp.rules.ast import RuleSet
@@ -28,7 +28,6 @@ def ground_size(task: Task) -> int:
     relocations (container, from, to) that grounding builds."""
     statics = task.static_predicates()
     static_facts = frozenset(a for a in task.init if a[0] in statics)
-    preds = frozenset(a[0] for a in static_facts)
     facts: dict[str, set[tuple[str, ...]]] = {}
     for a in static_facts:
         facts.setdefault(a[0], set()).add(a[1:])
@@ -43,9 +42,7 @@ def ground_size(task: Task) -> int:
         return functional[key]
 
     total = 0
-    for op in task.operators:
-        if not may_apply(op, statics, static_facts, preds):
-            continue
+    for op in possible_operators(task):
         by: dict[str, str] = {}  # parameter -> the one that fixes it
         size = {v: len(task.objects_of(t)) for v, t in op.params}
         edges = [(x, y) for p in op.pre if p[0] in statics
