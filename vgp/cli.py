@@ -149,7 +149,7 @@ def _ground_fallback(lifted: Outcome, left: float, search: Callable[[float], Out
     return out
 
 
-def _too_big_to_ground(problem: Any) -> bool:
+def _too_big_to_ground(problem: Problem) -> bool:
     from vgp.gps.lifted_solve import prefer_lifted
 
     return prefer_lifted(problem.task)
