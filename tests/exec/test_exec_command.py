@@ -6,7 +6,6 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import argparse
 import json
 import subprocess
 import sys
@@ -15,8 +14,6 @@ from pathlib import Path
 
 import cv2
 import pytest
-
-from vgp.errors import InputError, VgpError
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "problems" / "mixed_pieces" / "tiny.yaml"
@@ -44,28 +41,7 @@ MIXED_PLAN = """\
 
 
 def _main() -> Callable[[Sequence[str]], int]:
-    """``vgp.cli.main`` once the lead's hook is in; until then a parser of our own that
-    reports errors the way main does."""
-    from vgp import cli
-
-    if "add_execute_parser" in Path(cli.__file__).read_text(encoding="utf-8"):
-        return cli.main
-
-    from vgp.exec.command import add_execute_parser
-
-    def main(argv: Sequence[str]) -> int:
-        parser = argparse.ArgumentParser(prog="vgp")
-        add_execute_parser(parser.add_subparsers(dest="command", required=True))
-        args = parser.parse_args(list(argv))
-        try:
-            code: int = args.func(args)
-            return code
-        except InputError as e:
-            sys.stderr.write(f"{e.location_message()}\n")
-            return 2
-        except VgpError as e:
-            sys.stderr.write(f"vgp: error: {e}\n")
-            return 2
+    from vgp.cli import main
 
     return main
 
@@ -220,7 +196,7 @@ def test_video_and_snapshots(
 
 
 def test_command_module_stays_import_light() -> None:
-    code = ("import sys, vgp.exec.command, vgp.cli; vgp.cli.build_parser(); "
+    code = ("import sys, vgp.cli.execute, vgp.cli; vgp.cli.build_parser(); "
             "heavy = [m for m in ('mujoco', 'pinocchio', 'cv2', 'numpy') if m in sys.modules]; "
             "print(','.join(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -262,7 +262,7 @@ def test_observe_command_output_and_light_import(tmp_path: Path) -> None:
     data = json.loads(out.stdout)
     assert data["observed"]["grid"] == data["truth"]["grid"]
     assert data["comparison"]["dm"] == 0
-    probe = ("import sys, vgp.vision.command; "
+    probe = ("import sys, vgp.cli.observe; "
              "print('mujoco' in sys.modules or 'cv2' in sys.modules)")
     light = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                            check=True, cwd=ROOT)

@@ -1,6 +1,6 @@
 """The run's pictures: an mp4 of the perspective and top cameras side by side, PNG snapshots.
 
-Shared by ``vgp execute`` (:mod:`vgp.exec.command`) and ``vgp run`` (the simulated world of
+Shared by ``vgp execute`` (:mod:`vgp.cli.execute`) and ``vgp run`` (the simulated world of
 :mod:`vgp.replan.sim_world`). OpenCV loads when a :class:`Frames` is made, not on import, so
 the CLI's start-up stays light.
 """

@@ -12,8 +12,6 @@ on the floor. A large container is placed by its left cell.
 
 from __future__ import annotations
 
-import argparse
-import inspect
 import math
 import random
 import re
@@ -38,9 +36,7 @@ __all__ = [
     "PortScenario",
     "PortState",
     "Size",
-    "add_generate_arguments",
     "generate_port",
-    "generate_port_yaml",
     "load_port",
     "port_scenario_to_yaml",
 ]
@@ -847,47 +843,3 @@ def _label(i: int) -> str:
     """A, B, ..., Z, A1, B1, ...: the paper labels its containers with letters."""
     letter = chr(ord("A") + i % 26)
     return letter if i < 26 else f"{letter}{i // 26}"
-
-
-_GENERATE_HELP = {
-    "depth": "bays",
-    "width": "columns",
-    "max_height": "tiers",
-    "in_port": "containers stacked in the port",
-    "on_ship": "containers on the ship, all to insert",
-    "large": "how many of them are large",
-    "returns": "port containers to return",
-    "retrievals": "port containers to retrieve, in a random order",
-    "cell_size": "[m] edge of a cell",
-    "restricted": "restricted relocations (only above the next retrieval)",
-}
-
-
-def add_generate_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of ``vgp generate port``: :func:`generate_port`'s keywords and defaults."""
-    parser.add_argument("--seed", type=int, default=0)
-    for name, param in inspect.signature(generate_port).parameters.items():
-        flag, default = f"--{name.replace('_', '-')}", param.default
-        if name in ("seed", "name"):
-            continue
-        if isinstance(default, bool):
-            parser.add_argument(flag, action="store_true", help=_GENERATE_HELP[name])
-        elif isinstance(default, CostModel):
-            parser.add_argument(flag, choices=[m.value for m in CostModel], default=default.value)
-        else:
-            kind = type(default)
-            parser.add_argument(flag, type=kind, default=default, help=_GENERATE_HELP[name])
-    parser.add_argument("-o", "--output", metavar="FILE")
-
-
-def generate_port_yaml(args: argparse.Namespace) -> str:
-    """The YAML of the scenario :func:`add_generate_arguments`' options ask for."""
-    keywords = {
-        name: getattr(args, name)
-        for name in inspect.signature(generate_port).parameters
-        if name not in ("seed", "name")
-    }
-    keywords["cost"] = CostModel(keywords["cost"])
-    scenario = generate_port(args.seed, **keywords)
-    options = " ".join(f"{k}={v}" for k, v in keywords.items())
-    return port_scenario_to_yaml(scenario, f"vgp generate port, seed {args.seed}: {options}")

@@ -9,7 +9,6 @@ geometry, rejection), not only the network.
 
 from __future__ import annotations
 
-import argparse
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -221,16 +220,3 @@ def train(seed: int = 0, n_per_class: int = 1200, out: Path = DEFAULT_MODEL, hid
         final_loss=losses[-1], train_accuracy=train_acc, test=test,
         seconds=time.perf_counter() - t0, out=out, model_bytes=out.stat().st_size,
     )
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Stand-alone entry point: ``python -m vgp.vision.train``."""
-    from vgp.vision.command import add_train_arguments, run_train
-
-    parser = argparse.ArgumentParser(prog="vgp vision train", description=__doc__)
-    add_train_arguments(parser)
-    return run_train(parser.parse_args(argv))
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

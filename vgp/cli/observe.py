@@ -18,47 +18,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-# Where the shipped model lives (the same path as vgp.vision.cells.DEFAULT_MODEL, which this
-# light module may not import).
-SHIPPED_MODEL = Path(__file__).resolve().parent.parent / "data" / "letters_mlp.npz"
 
-
-def add_train_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``vgp vision train`` (also ``python -m vgp.vision.train``)."""
-    parser.add_argument("--seed", type=int, default=0, help="seed of the synthetic data")
-    parser.add_argument("-o", "--out", type=Path, default=SHIPPED_MODEL,
-                        help=f"model file to write (default: {SHIPPED_MODEL})")
-    parser.add_argument("--per-class", type=int, default=1200,
-                        help="training cells per letter (default: 1200)")
-    parser.add_argument("--test-boards", type=int, default=60,
-                        help="held-out 8x8 boards for the report (default: 60)")
-
-
-def run_train(args: argparse.Namespace) -> int:
-    """Body of ``vgp vision train``: train from the seed, print the held-out report."""
-    from vgp.vision.train import train
-
-    report = train(seed=args.seed, n_per_class=args.per_class, out=args.out,
-                   test_boards=args.test_boards)
-    print(report.summary())
-    return 0
-
-
-def add_vision_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """``vgp vision train``: the letter network, trained from a seed on synthetic cells."""
-    p: argparse.ArgumentParser = subparsers.add_parser(
-        "vision", help="the letter recogniser: vgp vision train",
-        description="Vision model tools.")
-    sub = p.add_subparsers(dest="vision_command", required=True, parser_class=type(p))
-    t = sub.add_parser("train", help="train the letter network from a seed (no downloads)",
-                       description="Generate synthetic lettered cells from --seed, train the "
-                       "one-hidden-layer network by backpropagation and write the model.")
-    add_train_arguments(t)
-    t.set_defaults(func=run_train)
-    return p
-
-
-def add_observe_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``observe`` command to the CLI's subparsers; ``func`` is :func:`run_observe`."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "observe", help="render a scenario's scene and read it with the vision pipeline",

@@ -1,5 +1,4 @@
-"""The ``vgp`` command line. ``main(argv)`` returns the exit code: 0 with a plan, 1 without one,
-2 on bad input (one ``file:line:col: message`` line, never a traceback)."""
+"""``vgp solve``: plan for a scenario or a PDDL domain and problem, print the validated plan."""
 
 from __future__ import annotations
 
@@ -8,34 +7,17 @@ import contextlib
 import json
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from vgp import __version__
-from vgp.argtypes import positive_float, positive_int
-from vgp.errors import InputError, PlanningError, VgpError
+from vgp.cli.argtypes import positive_float, positive_int
+from vgp.cli.common import EXIT_NO_PLAN, EXIT_OK, write
+from vgp.errors import PlanningError
 
 if TYPE_CHECKING:
     from vgp.rules import RulePolicy
     from vgp.solve import Outcome, Problem
-
-EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT = 0, 1, 2
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> Any:  # argparse's own errors: one line, exit 2
-        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
-
-
-def _write(text: str, out: str | None) -> None:
-    if out is None or out == "-":
-        sys.stdout.write(text)
-    else:
-        try:
-            Path(out).write_text(text, encoding="utf-8")
-        except OSError as e:
-            raise InputError(f"cannot write: {e.strerror}", out) from None
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
@@ -84,7 +66,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if out.status == "solved":
         text = format_plan(out.plan, out.cost)
         if args.output:
-            _write(text, args.output)
+            write(text, args.output)
         elif not args.json:
             sys.stdout.write(text)
         return EXIT_OK
@@ -155,61 +137,11 @@ def _too_big_to_ground(problem: Problem) -> bool:
     return prefer_lifted(problem.task)
 
 
-def cmd_validate(args: argparse.Namespace) -> int:
-    from vgp.model.plan import read_plan
-    from vgp.pddl import parse_problem
-    from vgp.validate import validate
-
-    problem = parse_problem(args.domain, args.problem)
-    plan = read_plan(args.plan)
-    verdict = validate(problem, plan)
-    if args.json:
-        print(json.dumps({"valid": verdict.valid, "cost": verdict.cost,
-                          "failing_step": verdict.failing_step, "reason": verdict.reason}))
-    else:
-        print(verdict.describe())
-    return EXIT_OK if verdict.valid else EXIT_NO_PLAN
 
 
-def cmd_export_pddl(args: argparse.Namespace) -> int:
-    from vgp.solve import load_scenario
-
-    sc = load_scenario(args.scenario)
-    _write(sc.problem().to_pddl(), args.output)
-    return EXIT_OK
-
-
-def cmd_generate(args: argparse.Namespace) -> int:
-    if args.kind == "mixed-pieces":
-        from vgp.model import mixed_pieces as mp
-
-        mp.check_generate_args(args.rows, args.cols, args.blocks, args.labels)
-        sc = mp.generate(args.rows, args.cols, args.blocks, args.labels, args.seed,
-                         args.cell_size)
-        _write(mp.scenario_yaml(sc), args.output)
-        return EXIT_OK
-    from vgp.model import port
-
-    _write(port.generate_port_yaml(args), args.output)
-    return EXIT_OK
-
-
-def cmd_import_brp(args: argparse.Namespace) -> int:
-    from vgp.model.brp import port_scenario_to_yaml, read_caserta
-
-    sc = read_caserta(args.file, max_height=args.max_height)
-    _write(port_scenario_to_yaml(sc), args.output)
-    return EXIT_OK
-
-
-def build_parser() -> argparse.ArgumentParser:
+def add_parser(sub: Any) -> None:
     from vgp.gps.engine import STRATEGIES
     from vgp.solve import PLANNERS
-
-    p = _Parser(prog="vgp", description="Vision Guided Planner: plan, validate and convert "
-                "robot pick-and-place problems (PDDL domains, YAML scenarios).")
-    p.add_argument("--version", action="version", version=f"vgp {__version__}")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     s = sub.add_parser("solve", help="plan for a scenario or a PDDL domain and problem",
                        description="Plan for SCENARIO.yaml, or DOMAIN.pddl PROBLEM.pddl; the plan "
@@ -252,88 +184,3 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object")
     s.set_defaults(func=cmd_solve)
 
-    v = sub.add_parser("validate", help="check a plan with unified-planning's validator")
-    v.add_argument("domain")
-    v.add_argument("problem")
-    v.add_argument("plan")
-    v.add_argument("--json", action="store_true")
-    v.set_defaults(func=cmd_validate)
-
-    e = sub.add_parser("export-pddl", help="write the PDDL problem of a scenario")
-    e.add_argument("scenario")
-    e.add_argument("-o", "--output", metavar="FILE")
-    e.set_defaults(func=cmd_export_pddl)
-
-    g = sub.add_parser("generate", help="write a random scenario (the paper's random matrices)")
-    gs = g.add_subparsers(dest="kind", required=True, parser_class=_Parser)
-    gm = gs.add_parser("mixed-pieces", help="random mixed-pieces board")
-    gm.add_argument("--rows", type=int, default=4)
-    gm.add_argument("--cols", type=int, default=4)
-    gm.add_argument("--blocks", type=int, default=6)
-    gm.add_argument("--labels", type=int, default=3, help="distinct letters")
-    gm.add_argument("--cell-size", type=positive_float, default=0.05, help="metres between cells")
-    gm.add_argument("--seed", type=int, default=0)
-    gm.add_argument("-o", "--output", metavar="FILE")
-    gp = gs.add_parser("port", help="random port scenario")
-    _add_port_generate_args(gp)
-    for q in (gm, gp):
-        q.set_defaults(func=cmd_generate)
-
-    b = sub.add_parser("import-brp", help="a Caserta block relocation instance as a port scenario")
-    b.add_argument("file", metavar="FILE.dat")
-    b.add_argument("--max-height", type=int, default=None, help="default: tiers + 2")
-    b.add_argument("-o", "--output", metavar="OUT.yaml")
-    b.set_defaults(func=cmd_import_brp)
-    _add_optional_commands(sub)
-    return p
-
-
-def _add_optional_commands(sub: Any) -> None:
-    """Commands of the simulation layers, registered by their own packages (import-light)."""
-    try:
-        from vgp.exec.command import add_execute_parser
-    except ImportError:  # not built yet in this checkout
-        pass
-    else:
-        add_execute_parser(sub)
-    try:
-        from vgp.vision.command import add_observe_parser, add_vision_parser
-    except ImportError:
-        pass
-    else:
-        add_observe_parser(sub)
-        add_vision_parser(sub)
-    try:
-        from vgp.replan.command import add_replan_parsers
-    except ImportError:
-        pass
-    else:
-        add_replan_parsers(sub)
-
-
-def _add_port_generate_args(p: argparse.ArgumentParser) -> None:
-    try:
-        from vgp.model.port import add_generate_arguments
-    except ImportError:
-        return
-    add_generate_arguments(p)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    try:
-        code: int = args.func(args)
-        return code
-    except InputError as e:
-        sys.stderr.write(f"{e.location_message()}\n")
-        return EXIT_BAD_INPUT
-    except (PlanningError, VgpError) as e:
-        sys.stderr.write(f"vgp: error: {e}\n")
-        return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        return 130
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,6 +1,6 @@
 """``vgp execute``: plan (or read a plan), run it on the simulated arm, report against the goal.
 
-Registered by :mod:`vgp.cli` through :func:`add_execute_parser`. This module imports neither
+Registered by :mod:`vgp.cli.main` through :func:`add_parser`. This module imports neither
 MuJoCo nor Pinocchio nor OpenCV at import time (``vgp --help`` stays fast): they load in
 :func:`run_execute`. Exit codes follow the CLI: 0 when the goal holds in the simulated world,
 1 when it does not (or no plan was found), 2 on bad input (raised as :class:`InputError` or
@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from vgp.argtypes import positive_float
+from vgp.cli.argtypes import positive_float
 from vgp.errors import InputError, VgpError
 from vgp.exec.video import Frames
 
@@ -49,7 +49,7 @@ def _frame_size(text: str) -> tuple[int, int]:
     return int(m[1]), int(m[2])
 
 
-def add_execute_parser(subparsers: Any) -> argparse.ArgumentParser:
+def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add ``execute`` to the CLI's subparsers (the caller has set their parser class)."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "execute", help="run a plan on the simulated arm (MuJoCo) and check the goal",
@@ -213,7 +213,7 @@ def goal_lines(scenario: Scenario, report: AnyReport) -> list[str]:
 
 
 def run_execute(args: argparse.Namespace) -> int:
-    """The ``execute`` command; see :func:`add_execute_parser`."""
+    """The ``execute`` command; see :func:`add_parser`."""
     wall0 = time.perf_counter()
     from vgp.model.mixed_pieces import MixedPiecesScenario
     from vgp.model.port import PortScenario

@@ -1,0 +1,5 @@
+import sys
+
+from vgp.cli.main import main
+
+sys.exit(main())

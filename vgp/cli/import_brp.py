@@ -1,0 +1,26 @@
+"""``vgp import-brp``: a Caserta block relocation instance as a port scenario."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from vgp.cli.common import EXIT_OK, write
+
+
+def cmd_import_brp(args: argparse.Namespace) -> int:
+    from vgp.model.brp import port_scenario_to_yaml, read_caserta
+
+    sc = read_caserta(args.file, max_height=args.max_height)
+    write(port_scenario_to_yaml(sc), args.output)
+    return EXIT_OK
+
+
+
+
+def add_parser(sub: Any) -> None:
+    b = sub.add_parser("import-brp", help="a Caserta block relocation instance as a port scenario")
+    b.add_argument("file", metavar="FILE.dat")
+    b.add_argument("--max-height", type=int, default=None, help="default: tiers + 2")
+    b.add_argument("-o", "--output", metavar="OUT.yaml")
+    b.set_defaults(func=cmd_import_brp)

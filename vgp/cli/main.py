@@ -1,0 +1,62 @@
+"""The ``vgp`` command line. ``main(argv)`` returns the exit code: 0 with a plan, 1 without one,
+2 on bad input (one ``file:line:col: message`` line, never a traceback).
+
+Every command is a module of this package with an ``add_parser(sub)``; the modules import
+light (the planner, MuJoCo and OpenCV load when a command runs), so ``vgp --help`` is fast."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from vgp import __version__
+from vgp.cli import (
+    execute,
+    experiment,
+    export_pddl,
+    generate,
+    import_brp,
+    observe,
+    run,
+    solve,
+    stats,
+    validate,
+    vision,
+)
+from vgp.cli.common import EXIT_BAD_INPUT, Parser
+from vgp.errors import InputError, VgpError
+
+COMMANDS = (solve, validate, export_pddl, generate, import_brp, execute, observe, vision, run,
+            experiment, stats)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = Parser(prog="vgp", description="Vision Guided Planner: plan, validate and convert "
+               "robot pick-and-place problems (PDDL domains, YAML scenarios), execute them on "
+               "a simulated arm, watch them with a camera and replan.")
+    p.add_argument("--version", action="version", version=f"vgp {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
+    for module in COMMANDS:
+        module.add_parser(sub)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        code: int = args.func(args)
+        return code
+    except InputError as e:
+        sys.stderr.write(f"{e.location_message()}\n")
+        return EXIT_BAD_INPUT
+    except VgpError as e:
+        sys.stderr.write(f"vgp: error: {e}\n")
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,102 @@
+"""``vgp run``: execute a scenario with monitoring and replanning (paper §2).
+
+Without ``--symbolic`` it builds ``vgp.replan.sim_world.SimWorld(scenario, disturbances, seed,
+events_rate, video_path)``; the loop, the planner and the simulation load when it runs."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from vgp.cli.argtypes import non_negative_float
+from vgp.cli.replan_options import POLICY_CHOICES, add_common, open_base
+from vgp.errors import InputError
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from vgp.replan.disturb import Schedule, load_events
+    from vgp.replan.domain import adapter_for
+    from vgp.replan.learning import TIME_WEIGHT_MM_PER_S, Learner
+    from vgp.replan.loop import StepLine, run_episode
+    from vgp.replan.replanner import Replanner
+    from vgp.solve import load_scenario
+
+    if args.symbolic and args.video:
+        raise InputError("--video needs the simulation: drop --symbolic")
+    scenario = load_scenario(args.scenario)
+    events = load_events(args.scenario, scenario)
+    adapter = adapter_for(scenario)
+    schedule = Schedule(adapter.domain, events, args.events, args.seed)
+    weight = TIME_WEIGHT_MM_PER_S if args.time_weight is None else args.time_weight
+    world: Any
+    if args.symbolic:
+        from vgp.replan.symbolic import SymbolicWorld
+
+        world = SymbolicWorld(adapter, schedule)
+    else:
+        try:
+            from vgp.replan.sim_world import SimWorld
+        except ImportError as e:
+            raise InputError(f"the simulated world is not available ({e}); use --symbolic"
+                             ) from None
+        world = SimWorld(adapter.scenario, events, args.seed, args.events, args.video)
+    with open_base(args.db) as base:
+        prefix = "paper." if args.policy == "paper" else ""
+        learner = Learner.load(base, adapter.domain, args.seed, weight, prefix,
+                               "crossing" if args.policy == "paper" else "wins")
+        episode = learner.episodes
+        replanner = Replanner(adapter, args.policy, base, learner, time_limit=args.time_limit,
+                              decision_budget_s=args.decision_budget or None,
+                              time_weight=weight, episode=episode, seed=args.seed)
+        out = sys.stderr
+
+        def monitor(line: StepLine) -> None:
+            out.write(line.text() + "\n")
+            out.flush()
+
+        try:
+            report = run_episode(adapter, world, replanner, monitor=monitor)
+        finally:
+            world.close()
+        if args.improve > 0:
+            replanner.improve(adapter.initial(), args.improve)
+        if args.policy in ("learned", "paper"):
+            learner.end_episode()
+            learner.save(base, episode, f"vgp run {Path(args.scenario).name}")
+        data = report.to_json()
+        data.update(policy=args.policy, threshold=round(learner.thr, 4),
+                    total_cost=round(report.total_cost(weight), 1), db=str(base.path))
+    if args.json:
+        print(json.dumps(data))
+    else:
+        replans = ", ".join(f"{a} {n}" for a, n in report.replans.items())
+        print(f"{'success' if report.success else 'FAILED'}: {report.reason}; "
+              f"{report.steps} steps, travel {report.travel_mm:.0f} mm "
+              f"({'tool path, lifts included' if not args.symbolic else 'cell to cell'}; "
+              f"the original plan: {report.initial_travel_mm:.0f} mm cell to cell), "
+              f"planning {report.planning_time_s:.3f} s"
+              f", replans: {replans}; plan stability {report.plan_stability:.2f}; "
+              f"thr {learner.thr:.2f}")
+    return 0 if report.success else 1
+
+
+def add_parser(sub: Any) -> None:
+    r = sub.add_parser(
+        "run", help="execute a scenario with monitoring and replanning (paper §2)",
+        description="Plan, execute step by step, observe after every step and replan on a "
+        "discrepancy, choosing plan base, repair or replan; learned values persist in the "
+        "plan base. In MuJoCo with vision unless --symbolic.")
+    r.add_argument("scenario", metavar="SCENARIO.yaml")
+    r.add_argument("--video", metavar="OUT.mp4", help="record the simulation")
+    r.add_argument("--symbolic", action="store_true",
+                   help="no physics or vision: steps and disturbances act on the symbolic state")
+    r.add_argument("--policy", choices=POLICY_CHOICES, default="learned",
+                   help="how to choose an alternative (default: learned)")
+    r.add_argument("--improve", type=non_negative_float, default=0.0, metavar="S",
+                   help="after the run, improve the plan from the start by anytime search "
+                   "for S seconds and file it in the plan base (default 0: no)")
+    add_common(r, "plan base file (default: plans.sqlite in the user's data directory)")
+    r.set_defaults(func=cmd_run)

@@ -1,0 +1,37 @@
+"""``vgp validate``: check a plan with unified-planning's validator."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from vgp.cli.common import EXIT_NO_PLAN, EXIT_OK
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from vgp.model.plan import read_plan
+    from vgp.pddl import parse_problem
+    from vgp.validate import validate
+
+    problem = parse_problem(args.domain, args.problem)
+    plan = read_plan(args.plan)
+    verdict = validate(problem, plan)
+    if args.json:
+        print(json.dumps({"valid": verdict.valid, "cost": verdict.cost,
+                          "failing_step": verdict.failing_step, "reason": verdict.reason}))
+    else:
+        print(verdict.describe())
+    return EXIT_OK if verdict.valid else EXIT_NO_PLAN
+
+
+
+
+def add_parser(sub: Any) -> None:
+    v = sub.add_parser("validate", help="check a plan with unified-planning's validator")
+    v.add_argument("domain")
+    v.add_argument("problem")
+    v.add_argument("plan")
+    v.add_argument("--json", action="store_true")
+    v.set_defaults(func=cmd_validate)
+
