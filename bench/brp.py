@@ -50,16 +50,16 @@ sys.path.insert(0, str(ROOT))
 
 from bench.brp_reference import beam, pilot  # noqa: E402
 from vgp.errors import PlanningError  # noqa: E402
-from vgp.gps.engine import plan  # noqa: E402
+from vgp.gps.engine import plan as search  # noqa: E402
 from vgp.gps.ground import ground  # noqa: E402
 from vgp.gps.lifted import plan_lifted  # noqa: E402
 from vgp.gps.lifted_search import plan_lifted_anytime  # noqa: E402
 from vgp.gps.search import Status  # noqa: E402
 from vgp.model.brp import min_max_relocations, parse_caserta, read_caserta  # noqa: E402
 from vgp.model.port import PortScenario  # noqa: E402
+from vgp.planning import PlanOptions, Problem, domain_file, plan, task_from_data  # noqa: E402
 from vgp.rules import RulePolicy, load_rules  # noqa: E402
 from vgp.rules.ast import RuleSet  # noqa: E402
-from vgp.solve import Problem, domain_file, solve, task_from_data  # noqa: E402
 
 DATA = ROOT / "benchmarks" / "caserta"
 RULES = ROOT / "domains" / "port.rules"
@@ -119,7 +119,7 @@ def run_gps(sc: PortScenario, problem: Problem, rules: RuleSet | None, time_limi
         strategy = "dfs"
     else:
         policy, strategy = None, "gbfs"
-    res = plan(problem.task, strategy, max(0.0, limit - ground_s) if anytime is None else limit,
+    res = search(problem.task, strategy, max(0.0, limit - ground_s) if anytime is None else limit,
                policy=policy, anytime=anytime is not None, grounded=gt)
     elapsed = ground_s + res.time_s
     if res.status is not Status.SOLVED:
@@ -152,7 +152,7 @@ def run_reference(sc: PortScenario, path: Path, heuristic: Callable[[list[list[i
 
 
 def run_fd(sc: PortScenario, problem: Problem, planner: str, time_limit: float) -> Row:
-    out = solve(problem, planner, time_limit, check=False)
+    out = plan(problem, PlanOptions(planner=planner, time_limit=time_limit, validate=False))
     if out.status != "solved":
         return Row(sc.name, "", planner, out.status, None, out.time_s, nodes=out.nodes)
     steps = [(a.name, tuple(a.args)) for a in out.plan]

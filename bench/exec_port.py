@@ -22,7 +22,7 @@ from vgp.exec.port_scene import PERSPECTIVE_CAMERA, TOP_CAMERA
 from vgp.exec.port_sim import PortSimulation
 from vgp.model.plan import read_plan
 from vgp.model.port import PortScenario
-from vgp.solve import load, load_scenario, solve
+from vgp.planning import PlanOptions, load, load_scenario
 
 
 def main() -> None:
@@ -38,7 +38,7 @@ def main() -> None:
         plan, cost = read_plan(args.plan), None
     else:
         t = time.perf_counter()
-        out = solve(load([args.scenario]), "gps", 60)
+        out = plan(load([args.scenario]), PlanOptions(time_limit=60))
         plan, cost = out.plan, out.cost
         print(f"planning: {out.status}, {len(plan)} steps, cost {cost}, "
               f"{time.perf_counter() - t:.2f} s")

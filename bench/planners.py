@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from vgp.model import mixed_pieces as mp  # noqa: E402
-from vgp.solve import Problem, Scenario, load, solve, task_from_data  # noqa: E402
+from vgp.planning import PlanOptions, Problem, Scenario, load, plan, task_from_data  # noqa: E402
 
 IPC = ROOT / "benchmarks" / "ipc"
 
@@ -64,7 +64,7 @@ def run_pyperplan(domain: Path, problem: Path, time_limit: float) -> Row:
 
 
 def run_vgp(suite: str, name: str, problem: Problem, planner: str, time_limit: float) -> Row:
-    out = solve(problem, planner, time_limit)
+    out = plan(problem, PlanOptions(planner=planner, time_limit=time_limit))
     ok = out.status == "solved" and out.valid
     return Row(suite, name, planner, ok, out.cost if ok else None, out.time_s, out.nodes,
                out.status if ok else f"{out.status}: {out.message}"[:60])

@@ -7,7 +7,7 @@ greedy, a lower bound and Fast Downward; with versus without rules.
     .venv/bin/python bench/rules_mixed_pieces.py rules    # 4e: with versus without rules
     .venv/bin/python bench/rules_mixed_pieces.py first [--seeds N] [--bare-limit S]
 
-Every vgp plan is validated by unified-planning (``vgp.solve.solve``); the cost reported is
+Every vgp plan is validated by unified-planning (``vgp.planning.plan``); the cost reported is
 the validator's. Times are wall clock of the engine (grounding, search, improvement), not of
 validation. Not a test.
 """
@@ -28,15 +28,22 @@ sys.path.insert(0, str(ROOT))  # the test oracle lives in tests/
 
 from tests.rules.greedy_reference import paper_greedy, state_greedy  # noqa: E402
 from vgp.gps import ground  # noqa: E402
-from vgp.gps.engine import plan  # noqa: E402
+from vgp.gps.engine import plan as search  # noqa: E402
 from vgp.gps.search import Status, dfs  # noqa: E402
 from vgp.model.mixed_pieces import (  # noqa: E402
     MixedPiecesScenario,
     generate,
     grid_cells,
 )
+from vgp.planning import (  # noqa: E402
+    Outcome,
+    PlanOptions,
+    Problem,
+    domain_file,
+    plan,
+    task_from_data,
+)
 from vgp.rules import RulePolicy, RuleSet, load_rules, rules_for_domain  # noqa: E402
-from vgp.solve import Outcome, Problem, domain_file, solve, task_from_data  # noqa: E402
 from vgp.vision.compare import assignment  # noqa: E402
 
 OPTIMA = ROOT / "bench/data/mixed_small_optima.tsv"
@@ -72,7 +79,7 @@ def cmd_optima(args: argparse.Namespace) -> None:
              "rows\tcols\tblocks\tletters\tseed\toptimum\tfd_opt_s"]
     for rows, cols, blocks, letters, seed in small_set():
         sc = generate(rows, cols, blocks, letters, seed)
-        out = solve(scenario_problem(sc), "fd-opt", args.limit)
+        out = plan(scenario_problem(sc), PlanOptions(planner="fd-opt", time_limit=args.limit))
         cost = str(out.cost) if out.status == "solved" and out.valid else "-"
         lines.append(f"{rows}\t{cols}\t{blocks}\t{letters}\t{seed}\t{cost}\t{out.time_s:.1f}")
         print(lines[-1], flush=True)
@@ -103,9 +110,7 @@ def mixed_rules() -> RuleSet:
 def run_vgp(sc: MixedPiecesScenario, rules: RuleSet | None, limit: float, anytime: bool
             ) -> Outcome:
     """``vgp solve`` as the CLI runs it: the domain's rules with dfs, else gbfs."""
-    policy = RulePolicy(rules) if rules is not None else None
-    return solve(scenario_problem(sc), "gps", limit, "dfs" if rules is not None else "gbfs",
-                 anytime=anytime, policy=policy)
+    return plan(scenario_problem(sc), PlanOptions(rules=rules, time_limit=limit, anytime=anytime))
 
 
 def lower_bound(sc: MixedPiecesScenario) -> int:
@@ -181,7 +186,7 @@ def cmd_large(args: argparse.Namespace) -> None:
         first = run_vgp(sc, rules, args.limit, anytime=False)
         fd_cost: int | None = None
         if not args.no_fd:
-            fd = solve(scenario_problem(sc), "fd", args.fd_limit)
+            fd = plan(scenario_problem(sc), PlanOptions(planner="fd", time_limit=args.fd_limit))
             fd_cost = fd.cost if fd.status == "solved" and fd.valid else None
         rows.append((out.cost / greedy, out.cost / lb, greedy / lb,
                      None if fd_cost is None else fd_cost / lb))
@@ -217,10 +222,10 @@ def cmd_rules(args: argparse.Namespace) -> None:
             for label, rset in (("rules", rules), ("no rules", None)):
                 policy = RulePolicy(rset) if rset is not None else None
                 strategy = "dfs" if rset is not None else "gbfs"
-                res = plan(task, strategy, args.bare_limit, policy=policy, improve=False)
+                res = search(task, strategy, args.bare_limit, policy=policy, improve=False)
                 table.setdefault(f"{label}, first plan", []).append(
                     (res.cost if res.status is Status.SOLVED else None, res.nodes, res.time_s))
-                res = plan(task, strategy, args.limit, policy=policy, anytime=True)
+                res = search(task, strategy, args.limit, policy=policy, anytime=True)
                 table.setdefault(f"{label}, anytime", []).append(
                     (res.cost if res.status is Status.SOLVED else None, res.nodes, res.time_s))
         ref = table["rules, anytime"]
@@ -252,7 +257,7 @@ def cmd_first(args: argparse.Namespace) -> None:
         sc = generate(args.rows, args.rows, args.blocks, args.labels, seed)
         task = task_from_data(domain, sc.problem())
         for strategy in ("dfs", "gbfs"):
-            res = plan(task, strategy, time_limit=args.bare_limit, policy=RulePolicy(rules),
+            res = search(task, strategy, time_limit=args.bare_limit, policy=RulePolicy(rules),
                        improve=False)
             record(f"rules + {strategy}", res.cost, res.nodes, res.time_s)
         start = time.monotonic()
@@ -260,7 +265,7 @@ def cmd_first(args: argparse.Namespace) -> None:
         res = dfs(gt, RulePolicy(rules), use_estimate=False)
         record("rules + dfs, no estimate", res.cost, res.nodes, time.monotonic() - start)
         for strategy in ("dfs", "gbfs"):
-            res = plan(task, strategy, time_limit=args.bare_limit, improve=False)
+            res = search(task, strategy, time_limit=args.bare_limit, improve=False)
             record(f"no rules, {strategy}", res.cost if res.status is Status.SOLVED else None,
                    res.nodes, res.time_s)
         for name, algorithm in (("paper greedy (Python)", paper_greedy),

@@ -8,7 +8,7 @@ Per instance set (8x8, blocks x letters): the first plan's time as ``vgp solve -
 it (``time_s``: the engine's wall time, grounding + search + shortcutting, validation not
 included), the CPU time of the same call without validation (process time: on a loaded
 machine wall time is mostly waiting), the grounding's CPU time alone, cost and nodes; the
-replanning time with a reused grounding (``vgp.solve.Planner``) from the goal with three
+replanning time with a reused grounding (``vgp.planning.PlanningSession``) from the goal with three
 blocks mixed; then the bare engine (no rules, ``gbfs`` and ``dfs``, no shortcutting) on the
 same boards under a time limit (its time includes grounding). Load averages are printed
 before and after: the machine is shared. Not a test.
@@ -26,12 +26,18 @@ from pathlib import Path
 from typing import Any
 
 from vgp.gps import ground
-from vgp.gps.engine import plan
 from vgp.gps.search import Status
 from vgp.model.mixed_pieces import generate
+from vgp.planning import (
+    PlanningSession,
+    PlanOptions,
+    Problem,
+    domain_file,
+    plan,
+    task_from_data,
+)
 from vgp.replan.disturb import mixed_grid
-from vgp.rules import RulePolicy, RuleSet, load_rules, rules_for_domain
-from vgp.solve import Planner, Problem, domain_file, solve, task_from_data
+from vgp.rules import RuleSet, load_rules, rules_for_domain
 
 SETS = ((20, 3), (20, 12), (30, 8), (40, 3), (40, 12))
 
@@ -68,8 +74,8 @@ def main() -> None:
     print(f"load before: {load_avg()}  ({os.cpu_count()} cores)")
     # Warm-up: imports and first-call costs are not the planner's.
     warm = generate(n, n, 30, 8, 99)
-    solve(Problem(domain, task_from_data(domain, warm.problem()), warm.problem()), "gps",
-          None, "dfs", policy=RulePolicy(rules))
+    plan(Problem(domain, task_from_data(domain, warm.problem()), warm.problem()),
+         PlanOptions(rules=rules, time_limit=None))
     print(f"{n}x{n} boards, rules {rules_path.name}, strategy dfs; times in ms")
     for blocks, letters in SETS:
         wall, cpu, gcpu, costs, nodes, valid = [], [], [], [], [], 0
@@ -79,23 +85,25 @@ def main() -> None:
             sc = generate(n, n, blocks, letters, seed)
             data = sc.problem()
             problem = Problem(domain, task_from_data(domain, data), data)
-            out = solve(problem, "gps", None, "dfs", policy=RulePolicy(rules))
+            out = plan(problem, PlanOptions(rules=rules, time_limit=None))
             valid += out.valid
             wall.append(out.time_s)  # what `vgp solve --json` reports as time_s
             costs.append(out.cost or 0)
             nodes.append(out.nodes or 0)
             task = problem.task
-            _, _, c = timed(partial(solve, problem, "gps", None, "dfs", check=False,
-                                    policy=RulePolicy(rules)))
+            _, _, c = timed(partial(plan, problem, PlanOptions(rules=rules, time_limit=None,
+                                                               validate=False)))
             cpu.append(c)  # the same call as `vgp solve`, validation left out
             _, _, g = timed(partial(ground, task))
             gcpu.append(g)
-            planner = Planner(domain)
-            planner.plan(data)
+            session = PlanningSession(cache_groundings=True)
+            replan_options = PlanOptions(rules=rules, time_limit=None, validate=False)
+            plan(problem, replan_options, session)
             for k in range(3):
                 state = mixed_grid(sc, sc.goal, 3, seed * 10 + k)
                 replan = sc.problem(state, arm=(k, n - 1 - k))
-                _, _, c = timed(partial(planner.plan, replan))
+                _, _, c = timed(partial(plan, Problem.from_data(domain, replan), replan_options,
+                                        session))
                 replan_cpu.append(c)
             if not args.no_bare:
                 for strategy in ("gbfs", "dfs"):
@@ -134,8 +142,8 @@ def scale(domain: Path, rules: RuleSet) -> None:
         data = sc.problem()
         problem = Problem(domain, task_from_data(domain, data), data)
         _, _, g = timed(partial(ground, problem.task))
-        out, _, c = timed(partial(solve, problem, "gps", None, "dfs", check=False,
-                                  policy=RulePolicy(rules)))
+        out, _, c = timed(partial(plan, problem, PlanOptions(rules=rules, time_limit=None,
+                                                             validate=False)))
         print(f"  {n}x{n}, {blocks} blocks: {out.status}, cost {out.cost}, nodes {out.nodes}, "
               f"time_s {out.time_s:.2f}, cpu {c:.2f} (grounding alone {g:.2f})")
 

@@ -28,9 +28,9 @@ from vgp.gps.lds import Cache, alternatives, choice_alternatives, complete, prob
 from vgp.gps.search import Status, applicable, dfs
 from vgp.model.mixed_pieces import generate
 from vgp.model.plan import Action
+from vgp.planning import Problem, task_from_data
+from vgp.planning.validate import validate
 from vgp.rules import RulePolicy, RuleSet, load_rules
-from vgp.solve import Problem, task_from_data
-from vgp.validate import validate
 
 ROOT = Path(__file__).resolve().parent.parent
 DOMAIN = ROOT / "domains/mixed_pieces.pddl"

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
 
 import pytest
 
@@ -256,61 +255,60 @@ def test_a_lifted_descent_that_gives_up_proves_nothing(
     assert d["time_s"] >= d["lifted_s"] > 0
 
 
-def test_port_anytime_starts_from_the_ground_first_plan(
-    capsys: pytest.CaptureFixture[str]
-) -> None:
-    # where grounding is cheap against the limit, the lifted branch and bound starts from the
-    # ground engine's first plan (2442 after its shortcuts); from its own (2667) it does not
-    # get there in seconds: at 1 s grounding is estimated too dear, and it stays above
+def test_port_anytime_starts_from_the_plain_plan(capsys: pytest.CaptureFixture[str]) -> None:
+    # --anytime begins with the plan the plain command gives (2442 here, the ground engine's
+    # after its shortcuts; the lifted search from its own first plan, 2667, does not get
+    # there in seconds), so it never ends above it; a budget run is the same twice
     port = str(ROOT / "tests/data/port/ground_first_plan_is_cheaper.yaml")
     _, out, _ = run(capsys, "solve", port, "--json")
     plain = json.loads(out)
-
-    def anytime(limit: str) -> dict[str, Any]:
-        code, out, _ = run(capsys, "solve", port, "--anytime", "--time-limit", limit, "--json")
-        d: dict[str, Any] = json.loads(out)
-        assert code == 0 and d["valid"] and d["strategy"] == "lifted"
-        return d
-
-    alone = anytime("1")
-    assert "ground_first_s" not in alone and alone["cost"] > plain["cost"]
-    d = anytime("4")
-    assert d["cost"] <= plain["cost"] and d["first_cost"] == plain["first_cost"]
-    assert 0 < d["ground_first_s"] < d["time_s"] < 4.5
-    # a budget run waits for the ground first plan (the time limit only ends it)
-    budget = [run(capsys, "solve", port, "--anytime-budget", "100", "--json")[1]
+    budget = [json.loads(run(capsys, "solve", port, "--anytime-budget", "100", "--json")[1])
               for _ in range(2)]
-    b = json.loads(budget[0])
-    assert b["cost"] <= plain["cost"] and "ground_first_s" in b
-    assert b["plan"] == json.loads(budget[1])["plan"]
+    b = budget[0]
+    assert b["valid"] and b["cost"] <= plain["cost"] and b["plan"] == budget[1]["plan"]
+    assert b["first_cost"] == plain["first_cost"] and b["search"]["nodes"] > 0
 
 
-def test_port_anytime_falls_back_to_the_ground_search(
+def test_anytime_keeps_the_plain_plan_when_the_search_finds_none(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    # when the lifted search has no plan, --anytime turns to the ground search with the
-    # time left; the lifted side is stubbed here, to see what it was asked
-    import vgp.gps.lifted_solve as lifted_solve
-    from vgp.solve import Outcome
+    import vgp.planning.lifted as lifted
+    from vgp.planning import Outcome, Status
 
-    asked: list[float | None] = []
-
-    def no_plan(*args: object, first_within: float | None = None, **kw: object) -> Outcome:
-        asked.append(first_within)
-        return Outcome("timeout", "gps", [], None, False, 0.5, None,
+    def no_plan(*args: object, **kw: object) -> Outcome:
+        return Outcome(Status.TIMEOUT, "gps", [], None, False, 0.5, None,
                        message="no plan within the limit")
 
-    monkeypatch.setattr(lifted_solve, "solve_lifted", no_plan)
     bay = tmp_path / "bay.yaml"
     run(capsys, "import-brp", str(ROOT / "benchmarks/caserta/3x3/data3-3-9.dat"), "-o", str(bay))
-    code, out, _ = run(capsys, "solve", str(bay), "--anytime", "--time-limit", "4", "--json")
+    _, out, _ = run(capsys, "solve", str(bay), "--json")
+    plain = json.loads(out)
+    monkeypatch.setattr(lifted, "branch_and_bound", no_plan)
+    code, out, _ = run(capsys, "solve", str(bay), "--anytime-budget", "50", "--json")
     d = json.loads(out)
     assert code == 0 and d["status"] == "solved" and d["valid"]
-    assert d["strategy"] == "dfs" and d["lifted"] == "no plan within the limit"
-    assert asked == [1.0]  # a quarter of the time limit for the lifted side's first plan
-    assert d["time_s"] >= d["lifted_s"] == 0.5  # both searches' time
-    run(capsys, "solve", str(bay), "--anytime-budget", "50", "--json")
-    assert asked[-1] is None  # a budget run waits for the lifted plan: no clock in it
+    assert (d["plan"], d["cost"], d["strategy"]) == (plain["plan"], plain["cost"], "dfs")
+
+
+def test_rules_plan_where_grounding_runs_out_of_time(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # a clocked limit that grounding does not meet (a busy machine) still gives the lifted
+    # descent's plan, in the time kept for it; grounding's timeout is simulated here
+    from vgp.planning import PlanningSession
+
+    def slow(self: PlanningSession, task: object, deadline: float | None = None) -> object:
+        raise TimeoutError
+
+    bay = tmp_path / "bay.yaml"
+    run(capsys, "import-brp", str(ROOT / "benchmarks/caserta/3x5/data3-5-1.dat"), "-o", str(bay))
+    monkeypatch.setattr(PlanningSession, "ground", slow)
+    code, out, _ = run(capsys, "solve", str(bay), "--time-limit", "30", "--json")
+    d = json.loads(out)
+    assert code == 0 and d["valid"] and d["strategy"] == "lifted"
+    assert d["ground"] == "gave up while grounding" and d["validated_by"] == "vgp replay"
+    code, out, _ = run(capsys, "solve", str(bay), "--no-rules", "--time-limit", "30", "--json")
+    assert code == 1 and json.loads(out)["status"] == "timeout"  # no rules: no descent
 
 
 @pytest.mark.parametrize("argv", [

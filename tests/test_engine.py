@@ -14,7 +14,7 @@ from vgp.gps.from_up import task_from_up
 from vgp.gps.ground import GroundTask
 from vgp.model.mixed_pieces import generate
 from vgp.pddl import parse_problem
-from vgp.solve import task_from_data
+from vgp.planning import task_from_data
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -1,11 +1,11 @@
-"""Planner speed machinery: the compiled grounder, grounding reuse for replanning (the
-``Planner`` handle) and the lazily computed estimate under control rules."""
+"""Planner speed machinery: the compiled grounder, grounding reuse for replanning (a
+:class:`~vgp.planning.PlanningSession` that caches groundings) and the lazily computed
+estimate under control rules."""
 
 from __future__ import annotations
 
 import itertools
 import random
-import time
 from pathlib import Path
 from typing import Any
 
@@ -20,10 +20,18 @@ from vgp.gps.task import Task, is_var, substitute
 from vgp.model.mixed_pieces import MixedPiecesScenario, generate
 from vgp.model.problem import ProblemData
 from vgp.pddl import parse_problem
+from vgp.planning import (
+    Outcome,
+    PlanningSession,
+    PlanOptions,
+    Problem,
+    domain_file,
+    plan,
+    task_from_data,
+)
+from vgp.planning.validate import validate
 from vgp.replan.disturb import mixed_grid
 from vgp.rules import RulePolicy, load_rules, rules_for_domain
-from vgp.solve import Planner, Problem, domain_file, task_from_data
-from vgp.validate import validate
 
 MIXED = domain_file("mixed_pieces")
 
@@ -99,25 +107,28 @@ def test_grounding_equals_brute_force_reachability(tmp_path: Path) -> None:
             f for x in gt.actions for f in x.add}
 
 
-def _valid(data: ProblemData, plan_out: object) -> bool:
-    from vgp.solve import Outcome
+def _plan(session: PlanningSession, data: ProblemData) -> Outcome:
+    """A replanner's call: the one planning path with a grounding cache, unvalidated."""
+    return plan(Problem.from_data(MIXED, data), PlanOptions(time_limit=None, validate=False),
+                session)
 
-    assert isinstance(plan_out, Outcome)
+
+def _valid(data: ProblemData, plan_out: Outcome) -> bool:
     problem = Problem(MIXED, task_from_data(MIXED, data), data)
     return validate(problem.validation_problem(plan_out.plan), plan_out.plan).valid
 
 
 def test_planner_reuses_its_grounding_for_a_replan() -> None:
     sc = generate(5, 5, 8, 4, seed=2)
-    planner = Planner(MIXED)
-    first = planner.plan(sc.problem())
+    planner = PlanningSession(cache_groundings=True)
+    first = _plan(planner, sc.problem())
     assert first.status == "solved" and _valid(sc.problem(), first)
     assert (planner.grounded, planner.reused) == (1, 0)
     mixed = sc.problem(mixed_grid(sc, sc.goal, 3, seed=1), arm=(4, 4))
-    again = planner.plan(mixed)
+    again = _plan(planner, mixed)
     assert again.status == "solved" and _valid(mixed, again)
     assert (planner.grounded, planner.reused) == (1, 1)
-    assert again.extra["validated"] is False and again.time_s > 0
+    assert "validated_by" not in again.extra and again.time_s > 0
 
 
 def test_planner_grounds_again_outside_the_reachable_facts() -> None:
@@ -125,15 +136,15 @@ def test_planner_grounds_again_outside_the_reachable_facts() -> None:
                              ((None, None, "A"), (None,) * 3, (None,) * 3))
     data = sc.problem()
     data.objects["letter"] = ["a", "z"]  # a letter no block carries: nothing of it reachable
-    planner = Planner(MIXED)
-    assert planner.plan(data).status == "solved"
+    planner = PlanningSession(cache_groundings=True)
+    assert _plan(planner, data).status == "solved"
     with_z = sc.problem((("A", None, None), (None, "Z", None), (None,) * 3))
     assert with_z.objects["letter"] == ["a", "z"]
-    out = planner.plan(with_z)
+    out = _plan(planner, with_z)
     assert out.status == "solved" and _valid(with_z, out)
     assert (planner.grounded, planner.reused) == (2, 0)
     # Another board: other objects, never reused.
-    assert planner.plan(generate(4, 4, 5, 3, seed=1).problem()).status == "solved"
+    assert _plan(planner, generate(4, 4, 5, 3, seed=1).problem()).status == "solved"
     assert planner.grounded == 3
 
 
@@ -184,19 +195,17 @@ def test_vectorised_h_add_costs_equal_h_add() -> None:
         state = gt.apply(state, rng.choice(app))
 
 
-def test_replan_near_the_goal_is_fast_on_8x8() -> None:
+def test_replan_near_the_goal_reuses_the_grounding_on_8x8() -> None:
     sc = generate(8, 8, 30, 8, seed=3)
-    planner = Planner(MIXED)
-    assert planner.plan(sc.problem()).status == "solved"
-    cpu = []
+    planner = PlanningSession(cache_groundings=True)
+    assert _plan(planner, sc.problem()).status == "solved"
     for seed in range(3):
         data = sc.problem(mixed_grid(sc, sc.goal, 3, seed), arm=(seed, 7 - seed))
-        start = time.process_time()
-        out = planner.plan(data)
-        cpu.append(time.process_time() - start)
-        assert out.status == "solved"
+        out = _plan(planner, data)
+        assert out.status == "solved" and out.nodes is not None
+        assert out.nodes < 60, out.nodes  # a few blocks back: a short search, not a fresh one
+    # Its time (issue 6: within 50 ms) is measured by bench/speed_mixed_pieces.py, not here.
     assert planner.reused == 3
-    assert min(cpu) < 0.05, cpu  # issue 6: decision plus new plan within 50 ms
 
 
 @pytest.mark.parametrize("seed", [4, 5])

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import ROOT
-from vgp.solve import load, solve
+from vgp.planning import PlanOptions, load, plan
 
 IPC = ROOT / "benchmarks" / "ipc"
 PROBLEMS = sorted(
@@ -28,7 +28,7 @@ KNOWN_HARD = {("depot", "pfile5.pddl")}
 ])
 def test_ipc_problem_solves_and_validates(domain: str, problem: str) -> None:
     d = IPC / domain
-    out = solve(load([str(d / "domain.pddl"), str(d / problem)]), "gps", time_limit=60)
+    out = plan(load([str(d / "domain.pddl"), str(d / problem)]), PlanOptions(time_limit=60))
     assert out.status == "solved", out.message
     assert out.valid and out.verdict is not None and out.verdict.valid
     assert out.cost == len(out.plan)  # unit costs: the validator's metric is the plan length

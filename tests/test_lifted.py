@@ -16,9 +16,9 @@ from vgp.gps.lifted import LiftedPlanner, LiftedState, plan_lifted, possible_ope
 from vgp.gps.lifted_solve import ground_size, prefer_lifted
 from vgp.model.mixed_pieces import CellDistances, cell_name, generate
 from vgp.model.plan import Action
+from vgp.planning import domain_file, load, task_from_data
 from vgp.rules import RulePolicy, ast, load_rules
 from vgp.rules.ast import RuleSet
-from vgp.solve import domain_file, load, task_from_data
 
 ROOT = Path(__file__).resolve().parent.parent
 MIXED = ROOT / "domains/mixed_pieces.pddl"
@@ -181,7 +181,7 @@ def test_a_bindings_select_keeps_to_its_own_operator() -> None:
     at once, so a bindings select for one operator (no retrieval out of turn) must not drop
     the other operators' instances (the relocations that free the cell)."""
     from vgp.model.port import generate_port
-    from vgp.solve import domain_file
+    from vgp.planning import domain_file
 
     port = domain_file("port")
     task = task_from_data(port, generate_port(2, large=2).problem())
@@ -281,7 +281,7 @@ def test_lifted_plans_do_not_depend_on_string_hashing() -> None:
     code = ("from vgp.gps.lifted import plan_lifted\n"
             "from vgp.model.mixed_pieces import generate\n"
             "from vgp.rules import load_rules\n"
-            "from vgp.solve import domain_file, task_from_data\n"
+            "from vgp.planning import domain_file, task_from_data\n"
             "d = domain_file('mixed_pieces')\n"
             "t = task_from_data(d, generate(30, 30, 250, 4, 1).problem())\n"
             "r = load_rules(d.with_suffix('.rules'), d)\n"
@@ -377,7 +377,7 @@ def test_static_preconditions_constrain_the_candidates_from_the_start() -> None:
     with a wrong one can never apply, and the descent now never proposes it (it used to
     subgoal the static fact and give up at the first retrieval)."""
     from vgp.model.brp import read_caserta
-    from vgp.solve import domain_file
+    from vgp.planning import domain_file
 
     port = domain_file("port")
     sc = read_caserta(ROOT / "benchmarks/caserta/3x3/data3-3-1.dat")

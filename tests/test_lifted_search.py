@@ -15,8 +15,8 @@ from vgp.gps.lifted_search import discrepancy_search, plan_lifted_anytime
 from vgp.gps.task import Task
 from vgp.model.brp import brp_scenario, min_max_relocations, parse_caserta
 from vgp.model.port import PortScenario
+from vgp.planning import domain_file, task_from_data
 from vgp.rules import load_rules
-from vgp.solve import domain_file, task_from_data
 
 ROOT = Path(__file__).resolve().parent.parent
 CASERTA = ROOT / "benchmarks" / "caserta"

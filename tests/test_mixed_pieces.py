@@ -11,8 +11,8 @@ from vgp.model.mixed_pieces import generate, grid_text, load_mixed_pieces, scena
 from vgp.model.plan import parse_plan_lines
 from vgp.model.yamlio import load_yaml
 from vgp.pddl import parse_problem
-from vgp.solve import load, solve
-from vgp.validate import validate
+from vgp.planning import PlanOptions, load, plan
+from vgp.planning.validate import validate
 
 DOMAIN = ROOT / "domains" / "mixed_pieces.pddl"
 
@@ -61,15 +61,15 @@ def test_validator_rejects_illegal_states(tmp_path: Path, plan: str, step: int, 
 @pytest.mark.parametrize("path", sorted((ROOT / "problems").glob("*/*.yaml")),
                          ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_every_shipped_scenario_solves_and_validates(path: Path) -> None:
-    out = solve(load([str(path)]), "gps", time_limit=60)
+    out = plan(load([str(path)]), PlanOptions(time_limit=60))
     assert out.status == "solved" and out.valid, (path, out.message)
 
 
 def test_fast_downward_solves_the_domain_through_unified_planning() -> None:
     problem = load([str(ROOT / "problems/mixed_pieces/tiny.yaml")])
-    lama = solve(problem, "fd", time_limit=60)
-    opt = solve(problem, "fd-opt", time_limit=120)
-    gps = solve(problem, "gps", time_limit=60)
+    lama = plan(problem, PlanOptions(planner="fd", time_limit=60))
+    opt = plan(problem, PlanOptions(planner="fd-opt", time_limit=120))
+    gps = plan(problem, PlanOptions(time_limit=60))
     assert lama.valid and opt.valid and gps.valid
     assert opt.cost is not None and gps.cost is not None and lama.cost is not None
     assert opt.cost <= gps.cost and opt.cost <= lama.cost

@@ -258,12 +258,12 @@ def test_brp_instance_executes_to_the_goal(tmp_path: Path) -> None:
     gps: every container reaches the ship in priority order, read back from the simulator."""
     from vgp.model.brp import brp_scenario
     from vgp.model.port import port_scenario_to_yaml
-    from vgp.solve import load, solve
+    from vgp.planning import PlanOptions, load, plan
 
     brp = brp_scenario([[3, 7, 1], [2, 6, 5], [8, 9, 4]], "data3-3-1")
     path = tmp_path / "brp.yaml"
     path.write_text(port_scenario_to_yaml(brp), encoding="utf-8")
-    outcome = solve(load([str(path)]), "gps", 60)
+    outcome = plan(load([str(path)]), PlanOptions(time_limit=60))
     assert outcome.status == "solved"
     report = execute_port_plan(brp, outcome.plan)
     assert report.completed and report.goal_reached, [s.message for s in report.steps]

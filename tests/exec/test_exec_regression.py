@@ -27,7 +27,7 @@ from vgp.model.mixed_pieces import (
 from vgp.model.plan import Action, parse_plan_lines
 from vgp.model.port import PortScenario, Size, load_port
 from vgp.model.yamlio import load_yaml
-from vgp.solve import load_scenario
+from vgp.planning import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -88,13 +88,13 @@ def test_six_blocks_reach_the_goal_read_back_from_the_simulator() -> None:
 
 
 def test_eight_blocks_planned_by_gps_reach_the_goal(tmp_path: Path) -> None:
-    from vgp.solve import load, solve
+    from vgp.planning import PlanOptions, load, plan
 
     sc = generate(4, 5, 8, 4, seed=5)
     assert len(list(grid_cells(sc.initial))) == 8
     path = tmp_path / "eight.yaml"
     path.write_text(scenario_yaml(sc), encoding="utf-8")
-    outcome = solve(load([str(path)]), "gps", 60)
+    outcome = plan(load([str(path)]), PlanOptions(time_limit=60))
     assert outcome.status == "solved"
     report = execute_plan(sc, outcome.plan)
     assert report.goal_reached, [s.message for s in report.steps if not s.ok]

@@ -11,10 +11,10 @@ import pytest
 from vgp.errors import InputError
 from vgp.model.mixed_pieces import grid_cells
 from vgp.model.port import generate_port
+from vgp.planning import load_scenario
 from vgp.replan.disturb import Disturbance, Schedule, apply_moves, load_events, resolve
 from vgp.replan.domain import MixedAdapter, PortAdapter
 from vgp.replan.world import MixedState
-from vgp.solve import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 MIXED = """domain: mixed_pieces

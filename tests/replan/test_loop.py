@@ -9,6 +9,7 @@ import pytest
 
 from vgp.model.mixed_pieces import MixedPiecesScenario
 from vgp.model.port import generate_port
+from vgp.planning import load_scenario
 from vgp.replan.disturb import Disturbance, Schedule, load_events
 from vgp.replan.domain import MixedAdapter, PortAdapter
 from vgp.replan.learning import Learner
@@ -16,7 +17,6 @@ from vgp.replan.loop import StepLine, edit_distance, run_episode
 from vgp.replan.planbase import PlanBase
 from vgp.replan.replanner import POLICIES, Replanner
 from vgp.replan.symbolic import SymbolicWorld
-from vgp.solve import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 

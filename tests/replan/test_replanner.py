@@ -10,13 +10,13 @@ import pytest
 from vgp.model.mixed_pieces import MixedPiecesScenario
 from vgp.model.plan import Action
 from vgp.model.port import generate_port
+from vgp.planning import load_scenario
 from vgp.replan.disturb import Disturbance, apply_moves, resolve
 from vgp.replan.domain import ActionError, MixedAdapter, PortAdapter
 from vgp.replan.learning import MIN_SAMPLES, Learner, Line
 from vgp.replan.planbase import PlanBase
 from vgp.replan.replanner import Replanner
 from vgp.replan.world import MixedState
-from vgp.solve import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -213,7 +213,7 @@ def test_replanned_plans_pass_the_validator(demo: MixedAdapter, tmp_path: Path) 
     same plans go through unified-planning's validator once, from the observed state: a
     mixed-pieces repair (arm moves merged), and a port repair built without search."""
     from vgp.pddl import parse_problem
-    from vgp.validate import validate
+    from vgp.planning.validate import validate
 
     expected, observed, rest = _disturbed(demo, 4)
     d = Replanner(demo, "repair").decide(observed, expected, rest, 1.0)

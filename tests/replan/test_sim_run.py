@@ -21,6 +21,7 @@ from vgp.model.mixed_pieces import MixedPiecesScenario
 from vgp.model.plan import Action, parse_action
 from vgp.model.port import PortScenario, load_port
 from vgp.model.yamlio import load_yaml
+from vgp.planning import load_scenario
 from vgp.replan.disturb import Disturbance, load_events
 from vgp.replan.domain import adapter_for
 from vgp.replan.learning import Learner
@@ -28,7 +29,6 @@ from vgp.replan.loop import run_episode
 from vgp.replan.replanner import Replanner
 from vgp.replan.sim_world import SimWorld, port_state_from, resolve_unread
 from vgp.replan.world import MixedState, State, StepReport
-from vgp.solve import load_scenario
 from vgp.vision.capture import capture
 from vgp.vision.observe import CellObservation, Observation, read_board
 

@@ -14,9 +14,9 @@ from vgp.gps.engine import plan
 from vgp.gps.search import Status, dfs
 from vgp.model.mixed_pieces import MixedPiecesScenario, generate
 from vgp.model.plan import Action
+from vgp.planning import Problem, load, task_from_data
+from vgp.planning.validate import validate
 from vgp.rules import RulePolicy, RuleSet, load_rules
-from vgp.solve import Problem, load, task_from_data
-from vgp.validate import validate
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 DOMAIN = ROOT / "domains/mixed_pieces.pddl"

@@ -20,8 +20,8 @@ from vgp.gps.search import Status
 from vgp.model.brp import brp_scenario, min_max_relocations, parse_caserta
 from vgp.model.port import PortScenario, load_port
 from vgp.model.yamlio import load_yaml
+from vgp.planning import domain_file, load, task_from_data
 from vgp.rules import RulePolicy, load_rules
-from vgp.solve import domain_file, load, task_from_data
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 CASERTA = ROOT / "benchmarks" / "caserta"
@@ -231,7 +231,7 @@ def test_lower_bound_never_exceeds_fd_optimum_on_tiny_ports() -> None:
     """Random ports with a return, an insert and a large container, both relocation rules:
     the bound at the start against Fast Downward's optimum (A* with LM-cut)."""
     from vgp.model.port import CostModel, generate_port
-    from vgp.solve import Problem, solve
+    from vgp.planning import PlanOptions, Problem, plan
 
     checked = 0
     for restricted in (True, False):
@@ -244,7 +244,8 @@ def test_lower_bound_never_exceeds_fd_optimum_on_tiny_ports() -> None:
                 continue
             data = sc.problem()
             task = task_from_data(DOMAIN, data)
-            out = solve(Problem(DOMAIN, task, data, sc), "fd-opt", 60, check=False)
+            out = plan(Problem(DOMAIN, task, data, sc),
+                       PlanOptions(planner="fd-opt", time_limit=60, validate=False))
             if out.status != "solved":
                 continue
             _, optimum = sc.replay([(a.name, tuple(a.args)) for a in out.plan])

@@ -402,9 +402,9 @@ def test_empty_conjunction_and_disjunction(joins: str, monkeypatch: pytest.Monke
     (the lifted planner's conjunction of no constraints)."""
     from vgp.gps import ground
     from vgp.model.mixed_pieces import generate
+    from vgp.planning import task_from_data
     from vgp.rules.ast import And, Or
     from vgp.rules.evaluate import Evaluator, View
-    from vgp.solve import task_from_data
 
     monkeypatch.setattr(evaluate, "SOURCE_JOINS", joins == "source")
     gt = ground(task_from_data(MIXED, generate(2, 2, 2, 2, 0).problem()))

@@ -78,8 +78,8 @@ def test_folding_keeps_the_value_on_a_task_with_empty_types(text: str) -> None:
     exists over it folded to true, a count over a folded condition raised KeyError)."""
     from vgp.gps.lifted import LiftedPlanner
     from vgp.model.brp import brp_scenario
+    from vgp.planning import domain_file, task_from_data
     from vgp.rules.load import domain_signature, load_rules_text
-    from vgp.solve import domain_file, task_from_data
 
     port = domain_file("port")
     sc = replace(brp_scenario([[1, 3], [2]], "bay"), restricted=False)

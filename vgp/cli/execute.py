@@ -13,7 +13,6 @@ import argparse
 import json
 import re
 import sys
-import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -123,19 +122,11 @@ def _plan_file(path: str) -> tuple[list[Action], list[int], float | None]:
     return plan, lines, cost
 
 
-def _solve(path: str, scenario: Scenario, time_limit: float) -> Any:
-    """vgp's own planner on the scenario (through PDDL text when the scenario cannot give
-    problem data directly)."""
-    from vgp.solve import domain_file, load, solve
+def _solve(scenario: Scenario, time_limit: float) -> Any:
+    """The plan ``vgp solve SCENARIO --time-limit T`` gives: the one planning path."""
+    from vgp.planning import PlanOptions, load_scenario_problem, plan
 
-    if hasattr(scenario, "problem"):
-        problem = load([path])
-    else:
-        with tempfile.TemporaryDirectory() as tmp:
-            pddl = Path(tmp) / "problem.pddl"
-            pddl.write_text(scenario.problem_pddl(), encoding="utf-8")
-            problem = load([str(domain_file("port")), str(pddl)])
-    return solve(problem, "gps", time_limit)
+    return plan(load_scenario_problem(scenario), PlanOptions(time_limit=time_limit))
 
 
 # ---- frames --------------------------------------------------------------------------------
@@ -217,7 +208,7 @@ def run_execute(args: argparse.Namespace) -> int:
     wall0 = time.perf_counter()
     from vgp.model.mixed_pieces import MixedPiecesScenario
     from vgp.model.port import PortScenario
-    from vgp.solve import load_scenario
+    from vgp.planning import load_scenario
 
     scenario = load_scenario(args.scenario)
     if not isinstance(scenario, MixedPiecesScenario | PortScenario):
@@ -231,9 +222,10 @@ def run_execute(args: argparse.Namespace) -> int:
         plan, lines, planned_cost = _plan_file(args.plan)
         planner = {"source": args.plan}
     else:
-        outcome = _solve(args.scenario, scenario, args.time_limit)
-        planner = {"source": "gps", "status": outcome.status, "time_s": round(outcome.time_s, 3)}
-        if outcome.status != "solved":
+        outcome = _solve(scenario, args.time_limit)
+        planner = {"source": "gps", "status": str(outcome.status),
+                   "time_s": round(outcome.time_s, 3)}
+        if not outcome.solved:
             message = f"gps: {outcome.status}: {outcome.message}"
             if args.json:
                 print(json.dumps({"goal_reached": False, "steps": [], "planned_cost": None,

@@ -9,7 +9,7 @@ from vgp.cli.common import EXIT_OK, write
 
 
 def cmd_export_pddl(args: argparse.Namespace) -> int:
-    from vgp.solve import load_scenario
+    from vgp.planning import load_scenario
 
     sc = load_scenario(args.scenario)
     write(sc.problem().to_pddl(), args.output)

@@ -17,12 +17,12 @@ from vgp.errors import InputError
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from vgp.planning import load_scenario
     from vgp.replan.disturb import Schedule, load_events
     from vgp.replan.domain import adapter_for
     from vgp.replan.learning import TIME_WEIGHT_MM_PER_S, Learner
     from vgp.replan.loop import StepLine, run_episode
     from vgp.replan.replanner import Replanner
-    from vgp.solve import load_scenario
 
     if args.symbolic and args.video:
         raise InputError("--video needs the simulation: drop --symbolic")

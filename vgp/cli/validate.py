@@ -12,7 +12,7 @@ from vgp.cli.common import EXIT_NO_PLAN, EXIT_OK
 def cmd_validate(args: argparse.Namespace) -> int:
     from vgp.model.plan import read_plan
     from vgp.pddl import parse_problem
-    from vgp.validate import validate
+    from vgp.planning.validate import validate
 
     problem = parse_problem(args.domain, args.problem)
     plan = read_plan(args.plan)

@@ -42,7 +42,7 @@ class ActionError(VgpError):
 class PlanResult:
     """A plan from the engine (not validated by unified-planning: the loop replays it)."""
 
-    status: str  # as vgp.solve.Outcome: solved | unsolvable | gave-up | timeout | error
+    status: str  # as vgp.planning.Status: solved | unsolvable | gave-up | timeout | error
     plan: list[Action] = field(default_factory=list)
     cost: float = 0.0  # the domain's metric, as the engine counts it
     time_s: float = 0.0
@@ -58,25 +58,27 @@ class PlanResult:
 
 
 @functools.cache
-def _planner(domain_path: Path) -> Any:
-    """One planner handle per domain and process: the parsed domain, its control rules and the
-    groundings of earlier calls are kept, so a replan from a new state of the same scenario
-    skips grounding."""
-    from vgp.solve import Planner
+def _session() -> Any:
+    """The replanner's planning session, one per process: rule files and the groundings of
+    earlier calls are kept, so a replan from a new state of the same scenario skips
+    grounding."""
+    from vgp.planning import PlanningSession
 
-    return Planner(domain_path)
+    return PlanningSession(cache_groundings=True)
 
 
 def plan_data(domain_path: Path, data: ProblemData, time_limit: float | None,
               anytime: bool = False) -> PlanResult:
-    """Plan ``data`` with the gps engine and the domain's rules (dfs with rules, gbfs without),
-    as ``vgp solve`` does, minus validation; ``anytime`` improves it until ``time_limit``."""
-    planner = _planner(domain_path)  # built once: not part of any one plan's time
-    out = planner.plan(data, time_limit, anytime=anytime)
-    if out.status == "solved":
+    """Plan ``data`` through the one planning path with ``vgp solve``'s options (the domain's
+    rules), minus validation: the loop replays every plan on its own state."""
+    from vgp.planning import PlanOptions, Problem, plan
+
+    options = PlanOptions(time_limit=time_limit, anytime=anytime, validate=False)
+    out = plan(Problem.from_data(domain_path, data), options, _session())
+    if out.solved:
         return PlanResult("solved", list(out.plan), float(out.cost or 0), out.time_s,
                           out.nodes or 0)
-    return PlanResult(out.status, [], 0.0, out.time_s, out.nodes or 0, out.message)
+    return PlanResult(str(out.status), [], 0.0, out.time_s, out.nodes or 0, out.message)
 
 
 # ---- the adapter interface ---------------------------------------------------------------------
@@ -128,7 +130,7 @@ class Adapter:
 
     @property
     def domain_path(self) -> Path:
-        from vgp.solve import domain_file
+        from vgp.planning import domain_file
 
         return domain_file(self.domain)
 
@@ -536,7 +538,7 @@ def _top_view(sc: PortScenario, state: PortState) -> dict[tuple[int, int], tuple
 
 
 def adapter_for(scenario: Any) -> Adapter:
-    """The adapter of a loaded scenario (:func:`vgp.solve.load_scenario`)."""
+    """The adapter of a loaded scenario (:func:`vgp.planning.load_scenario`)."""
     if isinstance(scenario, MixedPiecesScenario):
         return MixedAdapter(scenario)
     if isinstance(scenario, PortScenario):

@@ -1,0 +1,173 @@
+"""Planning inputs: scenarios (YAML), PDDL domain and problem files, and unified-planning
+problems, each turned into one :class:`Problem`: the engine's task plus what validation and
+the peer planners need."""
+
+from __future__ import annotations
+
+import functools
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+from vgp.errors import InputError, PlanningError
+from vgp.gps.from_up import task_from_up
+from vgp.gps.task import Task
+from vgp.model.plan import Action
+from vgp.model.problem import ProblemData
+from vgp.model.yamlio import YamlDoc, load_yaml
+from vgp.pddl import parse_domain, parse_problem
+
+DOMAINS_DIR = Path(__file__).resolve().parent.parent.parent / "domains"
+
+
+class Scenario(Protocol):
+    @property
+    def domain(self) -> str: ...
+
+    @property
+    def path(self) -> Path | None: ...
+
+    def problem(self) -> ProblemData: ...
+
+
+def _load_mixed_pieces(doc: YamlDoc) -> Scenario:
+    from vgp.model.mixed_pieces import load_mixed_pieces
+
+    return load_mixed_pieces(doc)
+
+
+def _load_port(doc: YamlDoc) -> Scenario:
+    from vgp.model.port import load_port
+
+    sc: Scenario = load_port(doc)
+    return sc
+
+
+SCENARIO_LOADERS: dict[str, Callable[[YamlDoc], Scenario]] = {
+    "mixed_pieces": _load_mixed_pieces,
+    "port": _load_port,
+}
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    doc = load_yaml(path)
+    domain = doc.require("domain")
+    loader = SCENARIO_LOADERS.get(str(domain))
+    if loader is None:
+        raise doc.error(
+            "domain", f"unknown domain {domain!r} (known: {', '.join(sorted(SCENARIO_LOADERS))})"
+        )
+    return loader(doc)
+
+
+def domain_file(name: str) -> Path:
+    path = DOMAINS_DIR / f"{name}.pddl"
+    if not path.exists():
+        raise InputError(f"no domain file for '{name}'", path)
+    return path
+
+
+@functools.cache
+def domain_task(domain_path: Path) -> Task:
+    """The domain's operators and types as an object-less task, read and checked once per
+    process (scenarios, replanning and every later call of the same domain share it)."""
+    return task_from_up(parse_domain(domain_path))
+
+
+def task_from_data(domain_path: Path, data: ProblemData) -> Task:
+    """The engine's task straight from scenario data: no PDDL text, no distance table."""
+    domain = domain_task(Path(domain_path))
+    objects: dict[str, str | None] = {}
+    for type_name, names in data.objects.items():
+        if type_name not in domain.type_parents:
+            raise PlanningError(f"type {type_name!r} is not declared in {domain_path}")
+        for n in names:
+            objects[n] = type_name
+    return Task(
+        data.name, Path(domain_path).stem, domain.operators, objects, domain.type_parents,
+        frozenset(data.init), tuple(data.goal), (), data.functions, domain.has_costs,
+    )
+
+
+@dataclass
+class Problem:
+    """A loaded planning input: the engine's task plus what validation and peers need."""
+
+    domain_path: Path | None
+    task: Task
+    data: ProblemData | None = None  # set when built from a scenario
+    scenario: Scenario | None = None
+    problem_path: Path | None = None
+    _up: Any = field(default=None, repr=False)
+
+    @classmethod
+    def from_data(cls, domain_path: Path, data: ProblemData,
+                  scenario: Scenario | None = None) -> Problem:
+        return cls(domain_path, task_from_data(domain_path, data), data, scenario)
+
+    @classmethod
+    def from_up(cls, up_problem: Any) -> Problem:
+        """A unified-planning problem object (no files: no domain rules by default)."""
+        return cls(None, task_from_up(up_problem), _up=up_problem)
+
+    def up_problem(self) -> Any:
+        """The full unified-planning problem (parsed from PDDL text when built from data)."""
+        if self._up is None:
+            if self.data is None or self.domain_path is None:
+                raise PlanningError("no unified-planning problem for this input")
+            self._up = _parse_text(self.domain_path, self.data.to_pddl())
+        return self._up
+
+    def validation_problem(self, plan: list[Action]) -> Any:
+        """The problem for the validator. From scenario data, the static function table is cut
+        to the entries the plan's costs use: a board's full distance table is quadratic in its
+        cells and reading it would dominate (8 s for 8x8), while every precondition, effect and
+        goal is still checked in full."""
+        if self._up is not None or self.data is None or self.domain_path is None:
+            return self.up_problem()
+        used = _cost_keys(self.task, plan)
+        data = ProblemData(
+            self.data.name, self.data.domain, self.data.objects, self.data.init, self.data.goal,
+            {k: self.data.functions[k] for k in used if k in self.data.functions},
+            self.data.minimize_cost,
+        )
+        return _parse_text(self.domain_path, data.to_pddl())
+
+
+def _cost_keys(task: Task, plan: list[Action]) -> list[tuple[str, tuple[str, ...]]]:
+    ops = {op.name: op for op in task.operators}
+    keys: list[tuple[str, tuple[str, ...]]] = []
+    for step in plan:
+        op = ops.get(step.name)
+        if op is None or isinstance(op.cost, int) or len(step.args) != len(op.params):
+            continue
+        binding = dict(zip(op.variables, step.args, strict=True))
+        fname, *terms = op.cost
+        keys.append((fname, tuple(binding.get(t, t) for t in terms)))
+    return list(dict.fromkeys(keys))
+
+
+def _parse_text(domain_path: Path, problem_text: str) -> Any:
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "problem.pddl"
+        p.write_text(problem_text, encoding="utf-8")
+        return parse_problem(domain_path, p)
+
+
+def load(inputs: list[str] | list[Path]) -> Problem:
+    """``[SCENARIO.yaml]`` or ``[DOMAIN.pddl, PROBLEM.pddl]``."""
+    if len(inputs) == 1:
+        sc = load_scenario(inputs[0])
+        return Problem.from_data(domain_file(sc.domain), sc.problem(), sc)
+    if len(inputs) == 2:
+        up = parse_problem(inputs[0], inputs[1])
+        task = task_from_up(up)
+        return Problem(Path(inputs[0]), task, problem_path=Path(inputs[1]), _up=up)
+    raise InputError("give a scenario file, or a domain and a problem file")
+
+
+def load_scenario_problem(scenario: Scenario) -> Problem:
+    """The problem of an already loaded scenario."""
+    return Problem.from_data(domain_file(scenario.domain), scenario.problem(), scenario)

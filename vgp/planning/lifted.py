@@ -1,0 +1,42 @@
+"""The rules' lifted engine as an :class:`Outcome`: the means-ends descent without grounding,
+and the branch and bound over the rules' choices. Its plans are checked by the task-level
+replay (unified-planning's validator takes minutes to read a 200x200 board: 95 s for
+100x100)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from vgp.gps.lifted import LiftedResult, plan_lifted
+from vgp.gps.lifted_search import plan_lifted_anytime
+from vgp.model.plan import Action
+from vgp.planning.inputs import Problem
+from vgp.planning.outcome import Outcome, Status
+from vgp.rules.ast import RuleSet
+
+
+def descend(problem: Problem, rules: RuleSet | None, time_limit: float | None) -> Outcome:
+    """The lifted descent's plan: the rules' first choices, no search."""
+    return _outcome(plan_lifted(problem.task, rules, time_limit), rules)
+
+
+def branch_and_bound(problem: Problem, rules: RuleSet | None, time_limit: float,
+                     budget: int | None, incumbent: list[Action] | None) -> Outcome:
+    """Cheaper plans than ``incumbent`` (if given) by branch and bound over the rules'
+    choices, cut by the rule file's lower bound, until ``time_limit`` or ``budget``
+    expansions; ``incumbent`` itself where none is found."""
+    res = plan_lifted_anytime(problem.task, rules, time_limit, max_nodes=budget,
+                              incumbent=incumbent)
+    return _outcome(res, rules)
+
+
+def _outcome(res: LiftedResult, rules: RuleSet | None) -> Outcome:
+    extra: dict[str, Any] = {"strategy": "lifted", "validated_by": "vgp replay",
+                             "steps": res.steps, "decisions": res.decisions}
+    if res.first_cost is not None:
+        extra["first_cost"] = res.first_cost
+        extra["search"] = res.search
+    if rules is not None:
+        extra["rule_firings"] = res.firings
+    return Outcome(Status(res.status), "gps", res.plan, res.cost, res.valid, res.time_s,
+                   res.steps, message=res.message, extra=extra)

@@ -1,0 +1,55 @@
+"""The options of a planning call: one frozen value that every entry point builds."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+from vgp.errors import InputError
+from vgp.rules.ast import RuleSet
+
+PLANNERS = ("gps", "fd", "fd-opt")
+# gps searches: dfs (backtracking in the rules' order), gbfs (greedy best-first), lifted
+# (rule-guided means-ends without grounding); None lets vgp choose.
+STRATEGIES = ("dfs", "gbfs", "lifted")
+
+RulesChoice = Path | RuleSet | Literal["default"] | None
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """How to plan.
+
+    ``rules``: a rule file, rules already loaded, ``"default"`` (the domain's own ``.rules``
+    file beside it, if any) or None (no rules). ``time_limit`` [s] bounds the whole call
+    (None: no limit). ``anytime`` keeps improving the plan the same options without it give,
+    until the time limit or ``anytime_budget`` (rewrites on the ground engine, expansions on
+    the lifted one: a result that does not depend on the machine's load). ``validate``: check
+    the plan (unified-planning's validator; the task-level replay for lifted plans)."""
+
+    planner: str = "gps"
+    strategy: str | None = None
+    rules: RulesChoice = "default"
+    time_limit: float | None = 60.0
+    anytime: bool = False
+    anytime_budget: int | None = None
+    seed: int = 0
+    validate: bool = True
+    trace: bool = False
+
+    def __post_init__(self) -> None:
+        if self.planner not in PLANNERS:
+            raise InputError(f"unknown planner {self.planner!r} (known: {', '.join(PLANNERS)})")
+        if self.strategy is not None and self.strategy not in STRATEGIES:
+            raise InputError(f"unknown strategy {self.strategy!r} "
+                             f"(known: {', '.join(STRATEGIES)})")
+        if self.time_limit is not None and not self.time_limit > 0:
+            raise InputError(f"the time limit must be positive, not {self.time_limit}")
+        if self.anytime_budget is not None and self.anytime_budget < 1:
+            raise InputError(f"the anytime budget must be at least 1, not {self.anytime_budget}")
+
+    @property
+    def improving(self) -> bool:
+        """An anytime run: asked for, or implied by a budget."""
+        return self.anytime or self.anytime_budget is not None

@@ -1,0 +1,230 @@
+"""The one planning path: from a loaded problem and options to a validated plan.
+
+Every entry point — ``vgp solve``, ``vgp execute``, ``vgp run`` and its replanner, the
+unified-planning engine and the Python API — calls :func:`plan`. The engine choice:
+
+========================================  ================================================
+input                                     engine
+========================================  ================================================
+``--planner fd`` / ``fd-opt``             Fast Downward through unified-planning
+``--strategy lifted``                     the rules' lifted descent (no grounding)
+rules, no strategy, grounding estimated   the lifted descent; where it gives up, the ground
+above ``LIFTED_ABOVE`` actions            search with the time left
+otherwise                                 ground, then dfs (with rules) or gbfs (without),
+                                          then shortcuts; with rules, where the clock ends
+                                          the ground side, the lifted descent gets the
+                                          reserve it was kept
+``anytime`` / ``anytime_budget``          the plan above, then improved: the lifted branch
+                                          and bound where the rules declare a lower bound
+                                          (or the plan is lifted), else the ground engine's
+                                          local search and probes. Never above the plan
+                                          above, on any machine and any load
+========================================  ================================================
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Any
+
+from vgp.errors import PlanningError
+from vgp.gps import Status as SearchStatus
+from vgp.gps.engine import improve_plan
+from vgp.gps.engine import plan as search
+from vgp.gps.ground import GroundTask
+from vgp.gps.lifted_solve import prefer_lifted
+from vgp.gps.search import SearchResult
+from vgp.gps.task import gc_paused
+from vgp.planning import lifted
+from vgp.planning.fd import plan_fd
+from vgp.planning.inputs import Problem
+from vgp.planning.options import PlanOptions
+from vgp.planning.outcome import Outcome, Status
+from vgp.planning.session import PlanningSession
+from vgp.planning.validate import validate
+from vgp.rules import RulePolicy
+from vgp.rules.ast import RuleSet
+
+# With rules and a clock, the ground side gets this share of the time; the rest is kept for
+# the lifted descent, should grounding or search not finish (a 3x4 bay under load: grounding
+# took the whole second, the descent has a plan in milliseconds).
+RESCUE_SHARE = 0.1
+# A budget run without a time limit still ends: the clock it is given [s].
+BUDGET_CLOCK_S = 3600.0
+
+_SESSION = PlanningSession()
+
+
+def default_session() -> PlanningSession:
+    """The process's session: rule files read once, no grounding cache."""
+    return _SESSION
+
+
+@dataclass
+class _Found:
+    """An outcome with what improving it needs: the ground task and search result it came
+    from (None for lifted plans)."""
+
+    outcome: Outcome
+    grounded: GroundTask | None = None
+    result: SearchResult | None = None
+
+
+def plan(problem: Problem, options: PlanOptions | None = None,
+         session: PlanningSession | None = None, *, started: float | None = None) -> Outcome:
+    """Plan for ``problem``; ``time_s`` and the time limit count from ``started`` (a
+    ``time.monotonic()`` value: a command's start, loading included) or from this call."""
+    options = options or PlanOptions()
+    session = session or _SESSION
+    start = time.monotonic() if started is None else started
+    deadline = None if options.time_limit is None else start + options.time_limit
+    if options.planner != "gps":
+        out = plan_fd(problem, _left(deadline), options.planner)
+    else:
+        out = _plan_gps(problem, options, session, deadline)
+    if options.validate:
+        _validate(problem, out)
+    out.time_s = time.monotonic() - start
+    return out
+
+
+def _plan_gps(problem: Problem, options: PlanOptions, session: PlanningSession,
+              deadline: float | None) -> Outcome:
+    rules = session.rule_set(options.rules, problem.domain_path)
+    policy = session.policy(rules, options.trace) if rules is not None else None
+    strategy = options.strategy or ("dfs" if rules is not None else "gbfs")
+    chosen = options.strategy is None and rules is not None and prefer_lifted(problem.task)
+    if strategy == "lifted" or chosen:
+        found = _Found(lifted.descend(problem, rules, _left(deadline)))
+        if chosen and not found.outcome.solved and _left(deadline, 0.0) > 0:
+            # The descent is incomplete (it gives up on some general ports the ground search
+            # solves): where vgp chose it, the ground search gets the time left.
+            found = _ground_fallback(problem, found.outcome, policy, deadline, session)
+    else:
+        found = _ground(problem, strategy, policy, rules, deadline, session)
+    if options.improving and found.outcome.solved:
+        found = _improve(problem, found, rules, policy, options, deadline)
+    out = found.outcome
+    if rules is not None:
+        path = session.rules_path(options.rules, problem.domain_path)
+        if path is not None:
+            out.extra["rules"] = str(path)
+        if policy is not None:
+            out.extra.setdefault("rule_firings", dict(policy.firings))
+            out.trace = policy.trace
+    return out
+
+
+def _ground(problem: Problem, strategy: str, policy: RulePolicy | None,
+            rules: RuleSet | None, deadline: float | None, session: PlanningSession) -> _Found:
+    """The ground engine's plan; with rules, the lifted descent where the clock (or the
+    grounding cap) ends the ground side."""
+    reserve = 0.0 if rules is None or deadline is None else RESCUE_SHARE * _left(deadline, 0.0)
+    ground_deadline = None if deadline is None else deadline - reserve
+    t0 = time.monotonic()
+    why = ""
+    try:
+        with gc_paused():  # grounding, search and shortcutting allocate much, free little
+            gt = session.ground(problem.task, ground_deadline)
+            res = search(problem.task, strategy, _left(ground_deadline), policy=policy,
+                         grounded=gt)
+    except TimeoutError:
+        gt, res, why = None, SearchResult(SearchStatus.LIMIT), "gave up while grounding"
+    except PlanningError as e:  # beyond the grounding cap
+        if rules is None:
+            raise
+        gt, res, why = None, SearchResult(SearchStatus.LIMIT), str(e)
+    res.time_s = time.monotonic() - t0
+    out = _search_outcome(res, strategy, why)
+    if res.status is SearchStatus.LIMIT and rules is not None:
+        rescued = lifted.descend(problem, rules, _left(deadline, 0.0))
+        if rescued.solved:
+            rescued.extra["ground"] = out.message
+            rescued.extra["ground_s"] = round(res.time_s, 4)
+            return _Found(rescued)
+    return _Found(out, gt, res)
+
+
+def _ground_fallback(problem: Problem, lifted_out: Outcome, policy: RulePolicy | None,
+                     deadline: float | None, session: PlanningSession) -> _Found:
+    """The ground search's outcome with the time left, after the lifted one's; the lifted
+    outcome where the task is too large to ground."""
+    try:
+        found = _ground(problem, "dfs", policy, None, deadline, session)
+    except PlanningError as e:  # beyond the grounding cap
+        lifted_out.message += f"; no ground search: {e}"
+        return _Found(lifted_out)
+    found.outcome.extra["lifted"] = lifted_out.message
+    found.outcome.extra["lifted_s"] = round(lifted_out.time_s, 4)
+    return found
+
+
+def _search_outcome(res: SearchResult, strategy: str, why: str = "") -> Outcome:
+    extra: dict[str, Any] = {"strategy": strategy, "generated": res.generated,
+                             "decisions": res.decisions}
+    if res.status is SearchStatus.SOLVED:
+        extra["first_cost"] = res.first_cost
+        if res.first_time_s is not None:
+            extra["first_plan_s"] = round(res.first_time_s, 4)
+        return Outcome(Status.SOLVED, "gps", res.plan, res.cost, False, res.time_s, res.nodes,
+                       extra=extra)
+    if res.status is SearchStatus.UNSOLVABLE:
+        return Outcome(Status.UNSOLVABLE, "gps", [], None, False, res.time_s, res.nodes,
+                       message="search space exhausted: no plan exists", extra=extra)
+    return Outcome(Status.TIMEOUT, "gps", [], None, False, res.time_s, res.nodes,
+                   message=why or "gave up at the time or node limit", extra=extra)
+
+
+def _improve(problem: Problem, found: _Found, rules: RuleSet | None,
+             policy: RulePolicy | None, options: PlanOptions, deadline: float | None
+             ) -> _Found:
+    """``found``'s plan improved until the deadline or the budget; never above it."""
+    first = found.outcome
+    if deadline is None:
+        if options.anytime_budget is None:
+            return found  # no end to an unbounded improvement
+        deadline = time.monotonic() + BUDGET_CLOCK_S
+    t0 = time.monotonic()
+    bounded = rules is not None and rules.lower_bound is not None
+    if bounded or found.grounded is None:
+        better = lifted.branch_and_bound(problem, rules, _left(deadline, 0.0),
+                                         options.anytime_budget, first.plan)
+        first.extra["search"] = better.extra.get("search", {})
+        if better.solved and better.cost is not None and first.cost is not None \
+                and better.cost < first.cost:
+            better.extra["first_cost"] = first.extra.get("first_cost", first.cost)
+            better.extra["improved_from"] = first.extra.get("strategy")
+            better.nodes = (first.nodes or 0) + (better.nodes or 0)
+            first = better
+    else:
+        assert found.result is not None
+        res = replace(found.result, decisions=dict(found.result.decisions))
+        improve_plan(found.grounded, res, deadline, options.anytime_budget, options.seed,
+                     policy)
+        first.plan, first.cost, first.extra["decisions"] = res.plan, res.cost, res.decisions
+        found = _Found(first, found.grounded, res)
+    first.extra["improve_s"] = round(time.monotonic() - t0, 4)
+    found.outcome = first
+    return found
+
+
+def _validate(problem: Problem, out: Outcome) -> None:
+    """Unified-planning's verdict on a ground plan (lifted plans carry the replay's); the
+    reported cost is the validator's."""
+    if not out.solved or out.extra.get("validated_by") == "vgp replay":
+        return
+    verdict = validate(problem.validation_problem(out.plan), out.plan)
+    out.verdict, out.valid = verdict, verdict.valid
+    if verdict.valid:
+        out.cost = verdict.cost
+        out.extra["validated_by"] = "unified-planning"
+    else:
+        out.status, out.message = Status.ERROR, verdict.describe()
+
+
+def _left(deadline: float | None, default: float | None = None) -> Any:
+    """Seconds until ``deadline`` (never negative); ``default`` where there is none."""
+    if deadline is None:
+        return default
+    return max(0.0, deadline - time.monotonic())
