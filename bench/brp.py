@@ -54,7 +54,7 @@ from vgp.gps.engine import plan as search  # noqa: E402
 from vgp.gps.ground import ground  # noqa: E402
 from vgp.gps.lifted import plan_lifted  # noqa: E402
 from vgp.gps.lifted_search import plan_lifted_anytime  # noqa: E402
-from vgp.gps.search import Status  # noqa: E402
+from vgp.gps.status import Status  # noqa: E402
 from vgp.model.brp import min_max_relocations, parse_caserta, read_caserta  # noqa: E402
 from vgp.model.port import PortScenario  # noqa: E402
 from vgp.planning import PlanOptions, Problem, domain_file, plan, task_from_data  # noqa: E402

@@ -29,7 +29,8 @@ sys.path.insert(0, str(ROOT))  # the test oracle lives in tests/
 from tests.rules.greedy_reference import paper_greedy, state_greedy  # noqa: E402
 from vgp.gps import ground  # noqa: E402
 from vgp.gps.engine import plan as search  # noqa: E402
-from vgp.gps.search import Status, dfs  # noqa: E402
+from vgp.gps.search import dfs  # noqa: E402
+from vgp.gps.status import Status  # noqa: E402
 from vgp.model.mixed_pieces import (  # noqa: E402
     MixedPiecesScenario,
     generate,

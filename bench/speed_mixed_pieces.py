@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from vgp.gps import ground
-from vgp.gps.search import Status
+from vgp.gps.status import Status
 from vgp.model.mixed_pieces import generate
 from vgp.planning import (
     PlanningSession,

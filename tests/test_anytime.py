@@ -25,7 +25,8 @@ from vgp.gps.improve import (
     shortcut,
 )
 from vgp.gps.lds import Cache, alternatives, choice_alternatives, complete, probes, ranked_goals
-from vgp.gps.search import Status, applicable, dfs
+from vgp.gps.search import applicable, dfs
+from vgp.gps.status import Status
 from vgp.model.mixed_pieces import generate
 from vgp.model.plan import Action
 from vgp.planning import Problem, task_from_data
@@ -343,7 +344,7 @@ def test_anytime_has_a_first_plan_before_grounding(
     early = plan(task, "dfs", 5.0, policy=RulePolicy(rules), anytime=True)
     assert early.status is Status.SOLVED and early.plan
     assert validate(p.validation_problem(early.plan), early.plan).valid
-    assert plan(task, "dfs", 5.0, policy=RulePolicy(rules)).status is Status.LIMIT
+    assert plan(task, "dfs", 5.0, policy=RulePolicy(rules)).status is Status.TIMEOUT
 
 
 def test_a_rewrite_budget_keeps_the_clock_out_of_the_first_plan(

@@ -77,7 +77,7 @@ def test_limits_give_up_apart_from_unsolvable() -> None:
     sc = generate(4, 4, 8, 3, seed=3)
     task = task_from_data(ROOT / "domains/mixed_pieces.pddl", sc.problem())
     res = plan(task, node_limit=2, improve=False)
-    assert res.status is Status.LIMIT
+    assert res.status is Status.TIMEOUT
 
 
 def test_goal_loops_are_cut(tmp_path: Path) -> None:

@@ -11,7 +11,8 @@ import pytest
 from tests.rules.greedy_reference import greedy_moves, paper_greedy, state_greedy
 from vgp.gps import ground
 from vgp.gps.engine import plan
-from vgp.gps.search import Status, dfs
+from vgp.gps.search import dfs
+from vgp.gps.status import Status
 from vgp.model.mixed_pieces import MixedPiecesScenario, generate
 from vgp.model.plan import Action
 from vgp.planning import Problem, load, task_from_data

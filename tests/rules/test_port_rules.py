@@ -16,7 +16,7 @@ import pytest
 from vgp.errors import InputError
 from vgp.gps.engine import plan
 from vgp.gps.lifted import LiftedPlanner, plan_lifted
-from vgp.gps.search import Status
+from vgp.gps.status import Status
 from vgp.model.brp import brp_scenario, min_max_relocations, parse_caserta
 from vgp.model.port import PortScenario, load_port
 from vgp.model.yamlio import load_yaml

@@ -13,7 +13,7 @@ from vgp.gps.engine import plan
 from vgp.gps.from_up import task_from_up
 from vgp.gps.ground import GroundTask
 from vgp.gps.policy import Context
-from vgp.gps.search import Status
+from vgp.gps.status import Status
 from vgp.gps.task import Task
 from vgp.pddl import parse_problem
 from vgp.rules import Choice, RulePolicy, evaluate, format_trace, load_rules

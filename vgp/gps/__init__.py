@@ -2,7 +2,8 @@
 
 from vgp.gps.ground import GroundTask, ground
 from vgp.gps.policy import Context, EstimatePolicy, Policy
-from vgp.gps.search import Limits, SearchResult, Status, dfs, gbfs, means_ends
+from vgp.gps.search import Limits, SearchResult, dfs, gbfs, means_ends
+from vgp.gps.status import Status
 from vgp.gps.task import Operator, Task
 
 __all__ = [

@@ -9,7 +9,8 @@ from vgp.gps.anytime import improve as anytime_improve
 from vgp.gps.ground import GroundTask, ground
 from vgp.gps.improve import shortcut
 from vgp.gps.policy import Policy
-from vgp.gps.search import Limits, SearchResult, Status, dfs, gbfs, plan_of
+from vgp.gps.search import Limits, SearchResult, dfs, gbfs, plan_of
+from vgp.gps.status import Status
 from vgp.gps.task import Task
 
 STRATEGIES = {"gbfs": gbfs, "dfs": dfs}
@@ -32,7 +33,7 @@ def plan(
     try:
         gt = grounded if grounded is not None else ground(task, deadline=deadline)
     except TimeoutError:
-        return SearchResult(Status.LIMIT, time_s=time.monotonic() - start)
+        return SearchResult(Status.TIMEOUT, time_s=time.monotonic() - start)
     remaining = None if deadline is None else max(0.0, deadline - time.monotonic())
     limits = Limits(time_s=remaining, nodes=node_limit)
     if strategy == "dfs":

@@ -25,7 +25,8 @@ from typing import TypeVar
 from vgp.gps.ground import GroundTask
 from vgp.gps.heuristics import INF, h_add, h_add_costs
 from vgp.gps.policy import Context, EstimatePolicy, Goal, Policy
-from vgp.gps.search import Limits, Status, dfs, means_ends
+from vgp.gps.search import Limits, dfs, means_ends
+from vgp.gps.status import Status
 
 T = TypeVar("T")
 

@@ -22,19 +22,13 @@ import itertools
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from enum import Enum
 
 from vgp.gps.ground import GroundTask
 from vgp.gps.heuristics import INF, Relaxed, h_add, h_add_costs, relaxed_plan
 from vgp.gps.policy import Context, EstimatePolicy, Goal, Policy, goal_fact
+from vgp.gps.status import Status
 from vgp.gps.task import gc_paused
 from vgp.model.plan import Action
-
-
-class Status(Enum):
-    SOLVED = "solved"
-    UNSOLVABLE = "unsolvable"  # the reachable space was exhausted: no plan exists
-    LIMIT = "timeout"  # gave up at the node or time limit
 
 
 @dataclass
@@ -217,7 +211,7 @@ def _gbfs(gt: GroundTask, policy: Policy | None, limits: Limits) -> SearchResult
     nodes = generated = 0
     while open_pref or open_all:
         if (limits.nodes is not None and nodes >= limits.nodes) or time.monotonic() > deadline:
-            return SearchResult(Status.LIMIT, nodes=nodes, generated=generated,
+            return SearchResult(Status.TIMEOUT, nodes=nodes, generated=generated,
                                 time_s=time.monotonic() - start_t, decisions=counts)
         use_pref = bool(open_pref) and (boost > 0 or turn % 2 == 0 or not open_all)
         turn += 1
@@ -319,7 +313,7 @@ def _dfs(
     nodes = 1
     while stack:
         if (limits.nodes is not None and nodes >= limits.nodes) or time.monotonic() > deadline:
-            return SearchResult(Status.LIMIT, nodes=nodes, generated=generated,
+            return SearchResult(Status.TIMEOUT, nodes=nodes, generated=generated,
                                 time_s=time.monotonic() - start_t, decisions=counts)
         state, it = stack[-1]
         j = next(it, None)

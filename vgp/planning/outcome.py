@@ -1,26 +1,13 @@
-"""What a planning call returns: one status vocabulary and the outcome every entry point gives."""
+"""What a planning call returns: the outcome every entry point gives."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import StrEnum
 from typing import Any
 
+from vgp.gps.status import Status
 from vgp.model.plan import Action
 from vgp.planning.validate import Verdict
-
-
-class Status(StrEnum):
-    """How a planning call ended. ``unsolvable`` is a proof (the whole search space was
-    searched); ``gave-up`` is an incomplete search that ended without a plan, which proves
-    nothing; ``timeout`` is the clock or a node budget; ``error`` an invalid plan or a failed
-    peer."""
-
-    SOLVED = "solved"
-    UNSOLVABLE = "unsolvable"
-    GAVE_UP = "gave-up"
-    TIMEOUT = "timeout"
-    ERROR = "error"
 
 
 @dataclass
@@ -48,3 +35,6 @@ class Outcome:
             "time_s": round(self.time_s, 4), "nodes": self.nodes,
             **({"message": self.message} if self.message else {}), **self.extra,
         }
+
+
+__all__ = ["Outcome", "Status"]

@@ -29,7 +29,6 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from vgp.errors import PlanningError
-from vgp.gps import Status as SearchStatus
 from vgp.gps.engine import improve_plan
 from vgp.gps.engine import plan as search
 from vgp.gps.ground import GroundTask
@@ -130,14 +129,14 @@ def _ground(problem: Problem, strategy: str, policy: RulePolicy | None,
             res = search(problem.task, strategy, _left(ground_deadline), policy=policy,
                          grounded=gt)
     except TimeoutError:
-        gt, res, why = None, SearchResult(SearchStatus.LIMIT), "gave up while grounding"
+        gt, res, why = None, SearchResult(Status.TIMEOUT), "gave up while grounding"
     except PlanningError as e:  # beyond the grounding cap
         if rules is None:
             raise
-        gt, res, why = None, SearchResult(SearchStatus.LIMIT), str(e)
+        gt, res, why = None, SearchResult(Status.TIMEOUT), str(e)
     res.time_s = time.monotonic() - t0
     out = _search_outcome(res, strategy, why)
-    if res.status is SearchStatus.LIMIT and rules is not None:
+    if res.status is Status.TIMEOUT and rules is not None:
         rescued = lifted.descend(problem, rules, _left(deadline, 0.0))
         if rescued.solved:
             rescued.extra["ground"] = out.message
@@ -163,13 +162,13 @@ def _ground_fallback(problem: Problem, lifted_out: Outcome, policy: RulePolicy |
 def _search_outcome(res: SearchResult, strategy: str, why: str = "") -> Outcome:
     extra: dict[str, Any] = {"strategy": strategy, "generated": res.generated,
                              "decisions": res.decisions}
-    if res.status is SearchStatus.SOLVED:
+    if res.status is Status.SOLVED:
         extra["first_cost"] = res.first_cost
         if res.first_time_s is not None:
             extra["first_plan_s"] = round(res.first_time_s, 4)
         return Outcome(Status.SOLVED, "gps", res.plan, res.cost, False, res.time_s, res.nodes,
                        extra=extra)
-    if res.status is SearchStatus.UNSOLVABLE:
+    if res.status is Status.UNSOLVABLE:
         return Outcome(Status.UNSOLVABLE, "gps", [], None, False, res.time_s, res.nodes,
                        message="search space exhausted: no plan exists", extra=extra)
     return Outcome(Status.TIMEOUT, "gps", [], None, False, res.time_s, res.nodes,
