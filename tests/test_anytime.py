@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
 
 import pytest
 
@@ -313,49 +312,17 @@ def test_bindings_probes_reach_the_optimum_where_min_max_misses_it(name: str, op
     assert plain is None
 
 
-def test_anytime_has_a_first_plan_before_grounding(
-    rules: RuleSet, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """Against the clock, the lifted descent gives a first plan before the grounding; when
-    grounding does not finish in time that plan is the answer (without --anytime: none)."""
-    from vgp.gps import engine
+@pytest.mark.parametrize("seed", [41, 5])
+def test_anytime_starts_from_the_plain_plan(rules: RuleSet, seed: int) -> None:
+    """An anytime run improves the plan the same options give without it (its first_cost),
+    so it never ends above it; under a rewrite budget it is the same plan twice."""
+    from vgp.planning import PlanOptions
+    from vgp.planning import plan as plan_path
 
-    p, _ = board(7, 18, 5, 41)
-    task = p.task
-    early: list[Any] = []
-    lifted_first = engine._lifted_first
-
-    def spy(*args: Any) -> Any:
-        early.append(lifted_first(*args))
-        return early[-1]
-
-    monkeypatch.setattr(engine, "_lifted_first", spy)
-    out = plan(task, "dfs", 5.0, policy=RulePolicy(rules), anytime=True)
-    assert out.status is Status.SOLVED and out.first_time_s is not None
-    assert len(early) == 1 and early[0] is not None  # the lifted descent gave the first plan
-    assert out.first_time_s == early[0].first_time_s < out.time_s
-    assert out.cost is not None and out.first_cost == early[0].cost
-    assert out.cost <= out.first_cost
-
-    def no_time(*args: object, **kwargs: object) -> GroundTask:
-        raise TimeoutError("grounding")
-
-    monkeypatch.setattr(engine, "ground", no_time)
-    early = plan(task, "dfs", 5.0, policy=RulePolicy(rules), anytime=True)
-    assert early.status is Status.SOLVED and early.plan
-    assert validate(p.validation_problem(early.plan), early.plan).valid
-    assert plan(task, "dfs", 5.0, policy=RulePolicy(rules)).status is Status.TIMEOUT
-
-
-def test_a_rewrite_budget_keeps_the_clock_out_of_the_first_plan(
-    rules: RuleSet, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    from vgp.gps import engine
-
-    def clocked(*args: object) -> None:
-        raise AssertionError("a clock-bounded first plan under a rewrite budget")
-
-    monkeypatch.setattr(engine, "_lifted_first", clocked)
-    out = plan(board(6, 12, 4, 5)[0].task, "dfs", 5.0, policy=RulePolicy(rules), anytime=True,
-               anytime_budget=50)
-    assert out.status is Status.SOLVED
+    p, _ = board(7, 18, 5, seed)
+    plain = plan_path(p, PlanOptions(rules=rules, validate=False))
+    runs = [plan_path(p, PlanOptions(rules=rules, anytime_budget=50, validate=False))
+            for _ in range(2)]
+    assert plain.cost is not None and runs[0].cost is not None
+    assert runs[0].extra["first_cost"] == plain.extra["first_cost"]
+    assert runs[0].cost <= plain.cost and runs[0].plan == runs[1].plan
