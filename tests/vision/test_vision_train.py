@@ -7,12 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from vgp.cli import main
 from vgp.vision import VisionError
 from vgp.vision.cells import DEFAULT_MODEL, LetterRecogniser
 from vgp.vision.features import FEATURE_COUNT, FEATURE_VERSION
 from vgp.vision.letters import Block, Colour, random_board, render_board
 from vgp.vision.mlp import FitConfig, load_mlp
-from vgp.vision.train import CLASSES, main, synthetic_cells, train
+from vgp.vision.train import CLASSES, synthetic_cells, train
 
 QUICK = FitConfig(epochs=8)
 
@@ -44,7 +45,8 @@ def test_synthetic_boards_depend_only_on_seed() -> None:
 
 def test_cli_entry_point(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "m.npz"
-    assert main(["--seed", "1", "-o", str(out), "--per-class", "15", "--test-boards", "1"]) == 0
+    args = ["--seed", "1", "-o", str(out), "--per-class", "15", "--test-boards", "1"]
+    assert main(["vision", "train", *args]) == 0
     assert out.is_file() and "trained on" in capsys.readouterr().out
     rec = LetterRecogniser.load(out)  # loads and reads, however badly so little data reads
     rec.read_board(render_board([[Block("A", Colour.BLACK)]]), 1, 1)
