@@ -29,11 +29,11 @@ import numpy as np
 
 from vgp.exec.ik import IKError, solve_ik, tool_down_pose
 from vgp.exec.motion import MotionOptions, safe_height_m
-from vgp.exec.port_layout import PortLayout
 from vgp.exec.robot import ArmModel, FloatArray
-from vgp.exec.scene import BoardLayout
 from vgp.model.brp import brp_scenario
 from vgp.model.port import Cell, Container, PortScenario, PortState, Size, generate_port
+from vgp.world.layout import BoardLayout
+from vgp.world.port_layout import PortLayout
 
 Point = tuple[float, float, float]
 

@@ -12,7 +12,7 @@ token (letter, ``.`` or ``?``) equals the truth; the time is the processing only
 finding, rectification, depth masking, reading), wall clock and this thread's CPU time,
 rendering excluded. Port frames are random ports of ``generate_port`` scenarios; a stack is
 right when its height from depth equals the simulator's, a top when the container read on it
-(by its letter, ``vgp.exec.port_layout.container_labels``) is the simulator's.
+(by its letter, ``vgp.world.port_layout.container_labels``) is the simulator's.
 
 ``--timing-repeats K`` re-times the processing of the first 50 frames K more times at the end
 (the machine may be loaded: the load average is printed next to every timing). The process's
@@ -30,7 +30,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 
-from vgp.exec.layout import BoardLayout
 from vgp.exec.port_sim import PortSimulation
 from vgp.exec.sim import Simulation
 from vgp.model.mixed_pieces import LETTERS, generate
@@ -39,7 +38,8 @@ from vgp.vision.board import BoardNotFound
 from vgp.vision.capture import Frame, Perturbation, capture, release_renderers
 from vgp.vision.cells import LetterRecogniser
 from vgp.vision.compare import port_top_view
-from vgp.vision.observe import PortObservation, board_geometry, observe, read_board
+from vgp.vision.observe import PortObservation, observe, read_board
+from vgp.world.layout import BoardLayout, board_geometry
 
 TRUTH = (*LETTERS, ".")
 READ = (*LETTERS, ".", "?")

@@ -16,8 +16,8 @@ from vgp.exec.motion import (
     safe_height_m,
 )
 from vgp.exec.robot import ArmModel
-from vgp.exec.scene import BoardLayout
 from vgp.model.plan import Action, parse_action
+from vgp.world.layout import BoardLayout
 
 LAYOUT = BoardLayout.for_board(3, 3, 0.05)
 

@@ -16,12 +16,13 @@ from vgp.exec.events import EventKind, PortEventConfig, PortEvents
 from vgp.exec.executor import check_actions, execute_port_plan
 from vgp.exec.ik import IKError
 from vgp.exec.physics import Failure
-from vgp.exec.port_layout import PortLayout, parse_port_cell, port_move
+from vgp.exec.port_moves import parse_port_cell, port_move
 from vgp.exec.port_scene import PERSPECTIVE_CAMERA, TOP_CAMERA, build_port_scene
 from vgp.exec.port_sim import PortSimulation
 from vgp.model.plan import Action, parse_plan_lines
 from vgp.model.port import Cell, PortScenario, Size, load_port
 from vgp.model.yamlio import load_yaml
+from vgp.world.port_layout import PortLayout
 
 
 def test_plan_is_valid_by_the_oracle(port: PortScenario, port_plan: list[Action]) -> None:
@@ -211,9 +212,9 @@ def test_port_scene_draws_table_floor_ship_and_labelled_containers(port: PortSce
     """Small and large containers carry one of the paper's 12 letters on the top face
     (``container_labels``: black containers with white letters and white with black, as the
     paper's blocks); the ship's deck is drawn beside the stacks; both cameras exist."""
-    from vgp.exec.port_layout import container_labels
     from vgp.exec.port_scene import label_face
     from vgp.model.mixed_pieces import letter_colour
+    from vgp.world.port_layout import container_labels
 
     scene = build_port_scene(port)
     m = scene.model
@@ -274,9 +275,9 @@ def test_container_labels_are_the_twelve_letters() -> None:
     """Names that are one of the 12 letters keep it; the others take the free letters in
     natural name order, black and white by turns; past 12 containers letters repeat and
     (letter, size) pairs worn twice name no container."""
-    from vgp.exec.port_layout import LABEL_ORDER, container_labels, containers_by_label
     from vgp.model.mixed_pieces import LETTERS
     from vgp.model.port import Container
+    from vgp.world.port_layout import LABEL_ORDER, container_labels, containers_by_label
 
     assert sorted(LABEL_ORDER) == sorted(LETTERS) and LABEL_ORDER[:4] == ("A", "X", "V", "Y")
     assert container_labels("AXKTVZ") == {x: x for x in "AXKTVZ"}

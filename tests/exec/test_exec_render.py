@@ -7,9 +7,10 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-from vgp.exec.scene import PERSPECTIVE_CAMERA, TOP_CAMERA, top_camera_pixel
+from vgp.exec.scene import PERSPECTIVE_CAMERA, TOP_CAMERA
 from vgp.exec.sim import Simulation
 from vgp.model.mixed_pieces import Grid
+from vgp.world.layout import top_camera_pixel
 
 
 @pytest.fixture(scope="module")

@@ -6,14 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from vgp.exec.scene import (
-    PERSPECTIVE_CAMERA,
-    TOP_CAMERA,
-    BoardLayout,
-    build_scene,
-    letter_face,
-)
+from vgp.exec.scene import PERSPECTIVE_CAMERA, TOP_CAMERA, build_scene, letter_face
 from vgp.model.mixed_pieces import Grid
+from vgp.world.layout import BoardLayout
 
 
 def test_blocks_stand_in_their_cells(small_grid: Grid) -> None:
@@ -109,7 +104,7 @@ def test_top_camera_keeps_the_board_in_view_under_camera_error(rows: int, cols: 
     """The framing leaves room for +-2 cm and +-2 deg on every axis at once (the vision
     benchmark's camera error): the board's corners and the block tops on its edge cells stay
     inside the image; the board fills at most 1/1.5 of it."""
-    from vgp.exec.layout import TOP_CAMERA_FOVY_DEG, TOP_CAMERA_MARGIN, top_camera_height
+    from vgp.world.layout import TOP_CAMERA_FOVY_DEG, TOP_CAMERA_MARGIN, top_camera_height
 
     lay = BoardLayout.for_board(rows, cols, cell)
     grid: Grid = tuple(tuple("A" for _ in range(cols)) for _ in range(rows))
@@ -128,10 +123,11 @@ def test_top_camera_keeps_the_board_in_view_under_camera_error(rows: int, cols: 
 
 
 def test_block_faces_are_the_recognisers_glyphs() -> None:
-    """The rendered top faces are ``vgp.vision.letters.face_texture`` (turned to the top
-    camera), so the letter network sees the glyphs it was trained on."""
-    from vgp.vision.letters import Colour, face_texture
+    """The rendered top faces are vision's clean glyphs (``vgp.vision.letters.clean_glyph``,
+    turned to the top camera), so the letter network sees the glyphs it was trained on."""
+    from vgp.vision.letters import clean_glyph
+    from vgp.world.glyphs import Colour, shade
 
     for letter, colour in [("K", Colour.BLACK), ("T", Colour.WHITE)]:
-        want = np.rot90(face_texture(letter, colour, 128), k=-1)
+        want = np.rot90(shade(clean_glyph(letter), colour), k=-1)
         assert np.array_equal(letter_face(letter), want)

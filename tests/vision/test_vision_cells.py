@@ -24,12 +24,12 @@ from vgp.vision.letters import (
     WHITE_LETTERS,
     Augment,
     Block,
-    Colour,
     blocks_from_rows,
-    face_texture,
+    glyph_atlas,
     random_board,
     render_board,
 )
+from vgp.world.glyphs import GLYPH_ATLAS, GLYPH_PX, Colour, face_texture, glyph_mask
 
 OTHER = {Colour.BLACK: Colour.WHITE, Colour.WHITE: Colour.BLACK}
 
@@ -181,10 +181,17 @@ def test_frame_time(rec: LetterRecogniser) -> None:
     assert best < 0.015, f"{best * 1e3:.1f} ms per 64-cell frame"
 
 
-def test_face_texture() -> None:
+def test_glyph_atlas_is_the_clean_glyphs() -> None:
+    """The scene paints the faces from the world's glyph atlas: it holds vision's clean
+    drawing of the twelve letters, exactly (after a change of the glyphs, rewrite it with
+    ``numpy.savez_compressed(GLYPH_ATLAS, **glyph_atlas())``)."""
+    with np.load(GLYPH_ATLAS) as z:
+        assert sorted(z.files) == sorted(LETTERS)
+    for letter, mask in glyph_atlas().items():
+        assert np.array_equal(glyph_mask(letter), mask), letter
     for letter in BLACK_LETTERS[:1] + WHITE_LETTERS[:1]:
-        tex = face_texture(letter, LETTER_COLOURS[letter], 128)
-        assert tex.shape == (128, 128, 3) and tex.dtype == np.uint8
+        tex = face_texture(letter, LETTER_COLOURS[letter])
+        assert tex.shape == (GLYPH_PX, GLYPH_PX, 3) and tex.dtype == np.uint8
     black = face_texture("A", Colour.BLACK)
     assert np.median(black) < 60 and black.max() > 200
 

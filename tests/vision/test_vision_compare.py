@@ -11,9 +11,10 @@ import numpy as np
 from vgp.model.mixed_pieces import Grid
 from vgp.model.port import Size, load_port
 from vgp.model.yamlio import load_yaml
-from vgp.vision.board import CameraPose, GridGeometry, Intrinsics, world_points
+from vgp.vision.board import world_points
 from vgp.vision.compare import assignment, compare, compare_port
 from vgp.vision.observe import PortObservation, StackObservation, stack_heights
+from vgp.world.camera import CameraPose, GridGeometry, Intrinsics
 
 
 def _g(*rows: str) -> Grid:
@@ -115,7 +116,7 @@ retrieve: [c1]
 def test_port_letter_worn_twice_compares_by_the_letter(tmp_path: Path) -> None:
     """13 containers: c1 and c13 both wear A. A stack whose top reads A names neither (top
     None) but agrees with an expected c13; a top reading X where c12 (W) is expected differs."""
-    from vgp.exec.port_layout import container_labels
+    from vgp.world.port_layout import container_labels
 
     path = tmp_path / "p13.yaml"
     path.write_text(PORT_13)

@@ -20,7 +20,8 @@ from vgp.vision.features import (
     uci_scale,
     zoning,
 )
-from vgp.vision.letters import Block, Colour, render_board
+from vgp.vision.letters import Block, render_board
+from vgp.world.glyphs import Colour
 
 IDX = {name: i for i, name in enumerate(FREY_SLATE_NAMES)}
 

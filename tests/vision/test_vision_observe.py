@@ -22,8 +22,10 @@ from vgp.vision.board import BoardNotFound, find_board
 from vgp.vision.capture import Perturbation, capture
 from vgp.vision.cells import LetterRecogniser
 from vgp.vision.compare import compare, compare_port
-from vgp.vision.letters import Colour, face_texture
-from vgp.vision.observe import Observation, PortObservation, annotate, board_geometry, observe
+from vgp.vision.letters import clean_glyph
+from vgp.vision.observe import Observation, PortObservation, annotate, observe
+from vgp.world.glyphs import Colour, shade
+from vgp.world.layout import board_geometry
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -153,7 +155,7 @@ def test_unknown_symbol_is_rejected(rec: LetterRecogniser) -> None:
     m = sim.model
     tex = m.texture("letter_Y").id
     adr, w, n = int(m.tex_adr[tex]), int(m.tex_width[tex]), int(m.tex_nchannel[tex])
-    face = np.ascontiguousarray(np.rot90(face_texture("star", Colour.WHITE, w), k=-1))
+    face = np.ascontiguousarray(np.rot90(shade(clean_glyph("star", w), Colour.WHITE), k=-1))
     data = m.tex_data[adr : adr + 6 * w * w * n].reshape(6 * w, w, n)
     data[4 * w : 5 * w] = face  # the +z face of the cube texture
     obs = observe(sim, sc, recogniser=rec)
@@ -274,7 +276,7 @@ def test_port_under_camera_error_names_containers_by_their_letters(rec: LetterRe
     """small.yaml names its containers A B C D E L M: they wear A X V Y S Z K
     (``container_labels``); read back under 2 cm / 2 deg of camera error, the tops are the
     scenario's names and the comparison with the simulator's state is exact."""
-    from vgp.exec.port_layout import container_labels
+    from vgp.world.port_layout import container_labels
 
     sc = load_port(load_yaml(ROOT / "problems" / "port" / "small.yaml"))
     sim = PortSimulation(sc)

@@ -11,9 +11,10 @@ from vgp.cli import main
 from vgp.vision import VisionError
 from vgp.vision.cells import DEFAULT_MODEL, LetterRecogniser
 from vgp.vision.features import FEATURE_COUNT, FEATURE_VERSION
-from vgp.vision.letters import Block, Colour, random_board, render_board
+from vgp.vision.letters import Block, random_board, render_board
 from vgp.vision.mlp import FitConfig, load_mlp
 from vgp.vision.train import CLASSES, synthetic_cells, train
+from vgp.world.glyphs import Colour
 
 QUICK = FitConfig(epochs=8)
 

@@ -171,7 +171,7 @@ def _step_line(s: StepResult, total: int) -> str:
 
 def goal_lines(scenario: Scenario, report: AnyReport) -> list[str]:
     """The final state against the goal, item by item, in the scenario's terms."""
-    from vgp.exec.port_layout import cell_token
+    from vgp.exec.port_moves import cell_token
     from vgp.exec.port_sim import PortWorldState
     from vgp.model.mixed_pieces import cell_name, grid_text
     from vgp.model.port import PortScenario

@@ -2,12 +2,13 @@
 and MuJoCo runs them on a simulated UR5e-like arm with a vacuum gripper.
 
 Modules, in pipeline order: ``robot`` (the arm model shared by Pinocchio and MuJoCo), ``ik``,
-``layout``/``scene`` (board geometry and the mixed-pieces MjSpec scene), ``port_layout``/
-``port_scene`` (the port's), ``motion`` (waypoints, trajectories), ``physics`` (the
+``scene`` (the mixed-pieces MjSpec scene), ``port_scene`` (the port's), ``port_moves`` (port
+plan steps as container moves), ``motion`` (waypoints, trajectories), ``physics`` (the
 domain-free simulated arm: servos, vacuum, drift, rendering), ``sim``/``port_sim`` (each
 domain's plan steps and world state read back), ``events`` (seeded exogenous changes),
-``executor`` (a whole plan) and ``command`` (``vgp execute``). Only this package imports
-MuJoCo; the planner never does. This file and ``command`` stay import-light for the CLI.
+``executor`` (a whole plan) and ``video``. The geometry (layouts, camera model, glyphs) is
+:mod:`vgp.world`'s; execution never imports :mod:`vgp.vision`. Only this package imports
+MuJoCo; the planner never does.
 """
 
 import os

@@ -16,7 +16,7 @@ import numpy as np
 
 from vgp.exec.motion import ActionLike
 from vgp.exec.physics import ArmSimulation
-from vgp.exec.port_layout import cell_token, port_move
+from vgp.exec.port_moves import cell_token, port_move
 from vgp.exec.port_sim import PortSimulation
 from vgp.exec.sim import Simulation
 from vgp.model.mixed_pieces import Cell, cell_name

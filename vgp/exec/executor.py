@@ -16,14 +16,14 @@ from vgp.exec.events import (
     PortEvents,
 )
 from vgp.exec.ik import IKError
-from vgp.exec.layout import BoardLayout
 from vgp.exec.motion import ActionLike, action_cell, check_plan_reachable
 from vgp.exec.physics import ArmSimulation, Failure, SimOptions, StepResult
-from vgp.exec.port_layout import port_move
+from vgp.exec.port_moves import port_move
 from vgp.exec.port_sim import PortSimulation, PortWorldState
 from vgp.exec.sim import Simulation, WorldState
 from vgp.model.mixed_pieces import MixedPiecesScenario, grid_text
 from vgp.model.port import PortScenario
+from vgp.world.layout import BoardLayout
 
 Scenario = MixedPiecesScenario | PortScenario
 S = TypeVar("S", WorldState, PortWorldState)

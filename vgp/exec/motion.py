@@ -17,7 +17,6 @@ from typing import Protocol
 import numpy as np
 
 from vgp.exec.ik import IKError, IKOptions, solve_ik, tool_down_pose
-from vgp.exec.layout import BoardLayout
 from vgp.exec.robot import (
     DEFAULT_ACCELERATION_RAD_S2,
     DEFAULT_VELOCITY_RAD_S,
@@ -26,6 +25,7 @@ from vgp.exec.robot import (
     JointLimits,
 )
 from vgp.model.mixed_pieces import Cell, parse_cell_name
+from vgp.world.layout import BoardLayout
 
 MIN_SEGMENT_S = 0.05
 PATH_SPACING_M = 0.01  # IK knots along a straight tool path

@@ -2,10 +2,10 @@
 
 The arm (assets/arm.xml) stands on the table; the port floor, a grid of depth x width cells,
 lies in front of it, the ship's deck (a row of slots) between the two (geometry in
-:mod:`vgp.exec.port_layout`). Containers are free boxes whose top face carries one of the
+:mod:`vgp.world.port_layout`). Containers are free boxes whose top face carries one of the
 paper's 12 letters (black with a white letter for A V S K P F, white with a black one for X Y Z
-T U W), the letter :func:`vgp.exec.port_layout.container_labels` assigns to the container's
-name, drawn with the vision package's glyphs as the mixed-pieces blocks
+T U W), the letter :func:`vgp.world.port_layout.container_labels` assigns to the container's
+name, drawn with the glyphs of :mod:`vgp.world.glyphs` as the mixed-pieces blocks
 (:func:`vgp.exec.scene.top_face`).
 """
 
@@ -17,8 +17,6 @@ import cv2
 import mujoco
 import numpy as np
 
-from vgp.exec.layout import TOP_CAMERA_MARGIN, framing_distance
-from vgp.exec.port_layout import PortLayout, container_labels
 from vgp.exec.robot import ARM_XML, GRIPPER_BODY
 from vgp.exec.scene import (
     MAX_RENDER_PX,
@@ -32,6 +30,9 @@ from vgp.exec.scene import (
 )
 from vgp.model.mixed_pieces import letter_colour
 from vgp.model.port import PortScenario, Size
+from vgp.world.glyphs import GLYPH_PX
+from vgp.world.layout import TOP_CAMERA_MARGIN, framing_distance
+from vgp.world.port_layout import PortLayout, container_labels
 
 __all__ = [
     "CONTAINER_PREFIX",
@@ -47,7 +48,6 @@ __all__ = [
 CONTAINER_PREFIX = "container_"
 PORT_TOP_FOVY_DEG = 30.0
 _TOP_FACE = 4  # a box's +z face in MuJoCo's cube-texture order (measured, vgp.exec.scene)
-_FACE_PX = 128
 _SMALL_KG, _LARGE_KG = 0.1, 0.2
 
 
@@ -74,9 +74,9 @@ class PortScene:
     ship_slots: dict[str, int]  # initial slot of each container on the ship
 
 
-def label_face(letter: str, aspect: float = 1.0, px: int = _FACE_PX) -> ByteImage:
-    """A container's top face texture: ``letter`` on its paper colour, upright as the top
-    camera sees it.
+def label_face(letter: str, aspect: float = 1.0) -> ByteImage:
+    """A container's top face texture (``GLYPH_PX`` square): ``letter`` on its paper colour,
+    upright as the top camera sees it.
 
     ``aspect`` is the face's width (world -y) over its height (world +x). The letter is drawn
     on a square of the face's height in the middle of the face (so a large container's letter
@@ -84,10 +84,11 @@ def label_face(letter: str, aspect: float = 1.0, px: int = _FACE_PX) -> ByteImag
     stretches over the face.
     """
     colour = letter_colour(letter)
-    square = top_face(letter.upper(), colour, px)
+    square = top_face(letter.upper(), colour)
     if aspect <= 1.0 + 1e-6:
         return square
     # In texture space (turned a quarter) the face's width runs along the image rows.
+    px = GLYPH_PX
     h_px = round(px * aspect)
     wide = np.empty((h_px, px, 3), np.uint8)
     wide[:] = plain_face(colour, 1)[0, 0]
@@ -97,9 +98,9 @@ def label_face(letter: str, aspect: float = 1.0, px: int = _FACE_PX) -> ByteImag
 
 
 def _cube_texture(letter: str, aspect: float) -> ByteImage:
-    plain = plain_face(letter_colour(letter), _FACE_PX).copy()
+    plain = plain_face(letter_colour(letter)).copy()
     # A grey frame on the sides, so stacked containers of one colour stay apart in a side view.
-    cv2.rectangle(plain, (0, 0), (_FACE_PX - 1, _FACE_PX - 1), (128, 128, 128), _FACE_PX // 16)
+    cv2.rectangle(plain, (0, 0), (GLYPH_PX - 1, GLYPH_PX - 1), (128, 128, 128), GLYPH_PX // 16)
     faces = [plain] * 6
     faces[_TOP_FACE] = label_face(letter, aspect)
     return np.concatenate(faces, axis=0)
@@ -126,7 +127,7 @@ def _deck_image(slots: int, px: int = 64, slot_cells: int = 2) -> ByteImage:
 def port_top_camera_height(layout: PortLayout, margin: float = TOP_CAMERA_MARGIN) -> float:
     """Height of the top camera: the port and the ship, at the height of the tallest stack
     possible, fill at most ``1 / margin`` of the square image and stay in view under the
-    camera error ``TOP_CAMERA_TOLERANCE`` (:func:`vgp.exec.layout.framing_distance`)."""
+    camera error ``TOP_CAMERA_TOLERANCE`` (:func:`vgp.world.layout.framing_distance`)."""
     x0, x1, y0, y1 = layout.extent_xy()
     half = max(x1 - x0, y1 - y0) / 2
     top_m = layout.z_bottom(max(layout.max_height, layout.ship_at.tier) + 1)

@@ -27,10 +27,11 @@ import numpy as np
 
 from vgp.exec.motion import ActionLike, Gripper, Waypoint, joint_paths, step_label
 from vgp.exec.physics import ArmSimulation, Failure, SimOptions, StepResult
-from vgp.exec.port_layout import PortLayout, PortMove, cell_token, port_move
+from vgp.exec.port_moves import PortMove, cell_token, port_move
 from vgp.exec.port_scene import ContainerInfo, PortScene, build_port_scene
 from vgp.exec.robot import FloatArray
 from vgp.model.port import Cell, Container, PortScenario, PortState, Size
+from vgp.world.port_layout import PortLayout
 
 Point = tuple[float, float, float]
 MAX_TILT_RAD = math.radians(10)  # a container tilted more is misplaced

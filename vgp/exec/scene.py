@@ -1,10 +1,10 @@
 """The MuJoCo scene of a mixed-pieces scenario, built in code with ``MjSpec``.
 
 The arm (assets/arm.xml) stands on the table, the board in front of it (geometry in
-:mod:`vgp.exec.layout`). Each block is a free box whose top face carries its letter (black blocks
-with white letters, white blocks with black letters), drawn at build time by the vision
-package's own glyph renderer (:func:`vgp.vision.letters.face_texture`, so the rendered letters
-are those the recogniser was trained on) into a cube texture; no image files are needed.
+:mod:`vgp.world.layout`). Each block is a free box whose top face carries its letter (black
+blocks with white letters, white blocks with black letters), painted at build time from the
+glyph atlas of :mod:`vgp.world.glyphs` (vision's clean glyphs, so the rendered letters are
+those the recogniser was trained on) into a cube texture.
 Block materials have no specular highlight: the top camera looks straight down the light.
 """
 
@@ -17,29 +17,21 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from vgp.exec.layout import (
-    TOP_CAMERA_FOVY_DEG,
-    BoardLayout,
-    top_camera_height,
-    top_camera_pixel,
-)
 from vgp.exec.robot import ARM_XML, GRIPPER_BODY
 from vgp.model.mixed_pieces import Grid, grid_cells, letter_colour
-from vgp.vision.letters import Colour, face_texture
+from vgp.world.glyphs import FACE_LEVELS, GLYPH_PX, Colour, face_texture
+from vgp.world.layout import TOP_CAMERA_FOVY_DEG, BoardLayout, top_camera_height
 
 __all__ = [
     "PERSPECTIVE_CAMERA",
     "TOP_CAMERA",
     "BlockInfo",
-    "BoardLayout",
     "Scene",
     "board_image",
     "build_scene",
     "build_spec",
     "letter_face",
     "plain_face",
-    "top_camera_height",
-    "top_camera_pixel",
     "top_face",
 ]
 
@@ -51,7 +43,6 @@ MAX_RENDER_PX = 1280  # offscreen buffer; larger renders are refused by MuJoCo
 
 # Cube-texture faces in MuJoCo's order; a box's +z face is "front" (index 4), measured.
 _TOP_FACE = 4
-_FACE_PX = 128
 
 #: Board texture colour (RGB): warm tan, what ``vgp.vision.board.DetectConfig`` looks for
 #: (hue 4..32, saturated); ``vgp.vision.observe.BOARD_GREY`` is its grey level as rendered.
@@ -82,25 +73,26 @@ FloatArray = NDArray[np.float64]
 ByteImage = NDArray[np.uint8]
 
 
-def top_face(symbol: str, colour: str, px: int = _FACE_PX) -> ByteImage:
-    """A block's or container's top face texture: ``symbol`` in the vision package's glyphs
-    on a ``colour`` ("black" | "white") face, upright as the top camera sees it."""
-    img = face_texture(symbol, Colour(colour), px)
+def top_face(symbol: str, colour: str) -> ByteImage:
+    """A block's or container's top face texture (``GLYPH_PX`` square): ``symbol`` (a letter,
+    or ``"blank"``) on a ``colour`` ("black" | "white") face, upright as the top camera sees
+    it."""
+    img = face_texture(symbol, Colour(colour))
     # The +z face's texture rows run along -y and columns along +x (measured); the top camera
     # has image-up = +x and image-right = -y, so turn the letter a quarter clockwise.
     return np.ascontiguousarray(np.rot90(img, k=-1))
 
 
-def plain_face(colour: str, px: int = _FACE_PX) -> ByteImage:
+def plain_face(colour: str, px: int = GLYPH_PX) -> ByteImage:
     """A side face: the top face's background colour, no symbol."""
-    img = face_texture("blank", Colour(colour), px)
-    return np.ascontiguousarray(img)
+    face, _ = FACE_LEVELS[Colour(colour)]
+    return np.full((px, px, 3), np.uint8(face), np.uint8)
 
 
-def letter_face(letter: str, px: int = _FACE_PX) -> ByteImage:
+def letter_face(letter: str) -> ByteImage:
     """The top face of a block: its letter on the paper's colour, upright as the top camera
     sees it."""
-    return top_face(letter.upper(), letter_colour(letter), px)
+    return top_face(letter.upper(), letter_colour(letter))
 
 
 def _cube_texture(letter: str) -> ByteImage:
@@ -192,7 +184,7 @@ def build_spec(
     for letter in letters:
         data = _cube_texture(letter)
         t = spec.add_texture(name=f"letter_{letter}", type=mujoco.mjtTexture.mjTEXTURE_CUBE,
-                             width=_FACE_PX, height=6 * _FACE_PX, nchannel=3)
+                             width=GLYPH_PX, height=6 * GLYPH_PX, nchannel=3)
         t.data = data.tobytes()
         m = spec.add_material(name=f"letter_{letter}", specular=0.0)
         m.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = f"letter_{letter}"

@@ -42,8 +42,9 @@ from vgp.exec.physics import (
     StepResult,
 )
 from vgp.exec.robot import FloatArray
-from vgp.exec.scene import BlockInfo, BoardLayout, Scene, build_scene
+from vgp.exec.scene import BlockInfo, Scene, build_scene
 from vgp.model.mixed_pieces import Cell, Grid, MixedPiecesScenario, cell_name
+from vgp.world.layout import BoardLayout
 
 __all__ = [
     "ARM_GEOM_GROUP",

@@ -56,7 +56,7 @@ from vgp.exec.ik import IKError
 from vgp.exec.motion import action_cell
 from vgp.exec.physics import ARM_GEOM_GROUP, ArmSimulation, SimOptions
 from vgp.exec.physics import StepResult as SimStepResult
-from vgp.exec.port_layout import PortLayout, container_labels, port_move
+from vgp.exec.port_moves import port_move
 from vgp.exec.port_sim import PortSimulation
 from vgp.exec.sim import Simulation
 from vgp.exec.video import Frames
@@ -83,6 +83,7 @@ from vgp.vision.observe import (
     read_board,
     read_port,
 )
+from vgp.world.port_layout import PortLayout, container_labels
 
 Scenario = MixedPiecesScenario | PortScenario
 

@@ -2,7 +2,10 @@
 
 ``letters`` draws synthetic boards, ``features`` turns cells into statistics and the Frey &
 Slate letter features, ``mlp`` is the one-hidden-layer backpropagation network, ``cells``
-reads a rectified board image cell by cell and ``train`` fits the shipped model.
+reads a rectified board image cell by cell and ``train`` fits the shipped model. ``board``
+finds the board in a camera image and recovers the camera pose, ``register`` does it for the
+port from depth, ``capture`` renders the simulated top camera, ``observe`` turns a frame into
+the observed world model and ``compare`` measures it against the expected one.
 """
 
 from vgp.errors import VgpError

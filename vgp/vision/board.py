@@ -20,8 +20,9 @@ With the pose any plane parallel to the board can be rectified: the block tops (
 plus the block height) for reading letters, the container tops of a stack at its height for
 the port. ``height_map`` turns a depth image into heights above the board.
 
-Pixel coordinates here are OpenCV's (pixel ``i`` is centred on ``i``); MuJoCo's camera model
-(``vgp.exec.layout.top_camera_pixel``) puts pixel centres at ``i + 0.5``.
+Pixel coordinates here are OpenCV's (pixel ``i`` is centred on ``i``, as in
+:mod:`vgp.world.camera`); ``vgp.world.layout.top_camera_pixel`` puts pixel centres at
+``i + 0.5``.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ from numpy.typing import NDArray
 
 from vgp.vision import VisionError
 from vgp.vision.features import CELL_PX
+from vgp.world.camera import CameraPose, GridGeometry, Intrinsics
 
 FloatArray = NDArray[np.float64]
 UInt8Array = NDArray[np.uint8]
@@ -43,109 +45,6 @@ UInt8Array = NDArray[np.uint8]
 
 class BoardNotFound(VisionError):
     """No board outline in the image (out of view, occluded, too dark)."""
-
-
-@dataclass(frozen=True)
-class Intrinsics:
-    """Pinhole intrinsics in OpenCV pixel coordinates."""
-
-    fx: float
-    fy: float
-    cx: float
-    cy: float
-    width: int
-    height: int
-
-    @classmethod
-    def from_fovy(cls, fovy_deg: float, width: int, height: int) -> Intrinsics:
-        """MuJoCo's camera: vertical field of view, square pixels, centred principal point."""
-        f = (height / 2) / math.tan(math.radians(fovy_deg) / 2)
-        return cls(f, f, width / 2 - 0.5, height / 2 - 0.5, width, height)
-
-    def matrix(self) -> FloatArray:
-        return np.array([[self.fx, 0, self.cx], [0, self.fy, self.cy], [0, 0, 1]], np.float64)
-
-
-@dataclass(frozen=True)
-class GridGeometry:
-    """A board of ``rows x cols`` square cells lying flat in the world.
-
-    ``corner_m`` is the world (x, y) of the outer corner of cell (0, 0); rows run along
-    ``row_dir`` and columns along ``col_dir`` (unit world xy vectors). For both vgp scenes
-    row 0 is the far edge (+x) and column 0 the left one (+y) as the top camera sees them:
-    ``row_dir = (-1, 0)``, ``col_dir = (0, -1)``.
-    """
-
-    rows: int
-    cols: int
-    cell_m: float
-    corner_m: tuple[float, float]
-    plane_z_m: float
-    row_dir: tuple[float, float] = (-1.0, 0.0)
-    col_dir: tuple[float, float] = (0.0, -1.0)
-
-    def world(self, col_cells: NDArray[np.floating], row_cells: NDArray[np.floating],
-              height_m: float = 0.0) -> FloatArray:
-        """World points (N, 3) at grid coordinates [cells from the outer corner], ``height_m``
-        above the board."""
-        u = np.asarray(col_cells, np.float64).ravel() * self.cell_m
-        v = np.asarray(row_cells, np.float64).ravel() * self.cell_m
-        x = self.corner_m[0] + u * self.col_dir[0] + v * self.row_dir[0]
-        y = self.corner_m[1] + u * self.col_dir[1] + v * self.row_dir[1]
-        return np.stack([x, y, np.full_like(x, self.plane_z_m + height_m)], axis=1)
-
-    def cell_of(self, x_m: NDArray[np.floating], y_m: NDArray[np.floating]
-                ) -> tuple[FloatArray, FloatArray]:
-        """Grid coordinates (col, row) [cells from the outer corner] of world points."""
-        dx = np.asarray(x_m, np.float64) - self.corner_m[0]
-        dy = np.asarray(y_m, np.float64) - self.corner_m[1]
-        u = (dx * self.col_dir[0] + dy * self.col_dir[1]) / self.cell_m
-        v = (dx * self.row_dir[0] + dy * self.row_dir[1]) / self.cell_m
-        return u, v
-
-    def corners(self, height_m: float = 0.0) -> FloatArray:
-        """World outer corners (4, 3): top-left, top-right, bottom-right, bottom-left."""
-        return self.world(np.array([0, self.cols, self.cols, 0]),
-                          np.array([0, 0, self.rows, self.rows]), height_m)
-
-    def _frame(self) -> tuple[FloatArray, FloatArray]:
-        """Board-local frame: origin at the (0, 0) corner, x along columns, y along rows."""
-        ex = np.array([self.col_dir[0], self.col_dir[1], 0.0])
-        ey = np.array([self.row_dir[0], self.row_dir[1], 0.0])
-        a = np.column_stack([ex, ey, np.cross(ex, ey)])
-        return np.array([self.corner_m[0], self.corner_m[1], self.plane_z_m]), a
-
-
-@dataclass(frozen=True)
-class CameraPose:
-    """World-to-camera transform in OpenCV's camera frame (x right, y down, z forward)."""
-
-    rotation: FloatArray  # (3, 3)
-    translation: FloatArray  # (3,)
-
-    @classmethod
-    def from_mujoco(cls, pos: NDArray[np.floating], xmat: NDArray[np.floating]) -> CameraPose:
-        """From a MuJoCo camera's world position and orientation (``data.cam_xmat``; MuJoCo
-        cameras look along their -z with y up)."""
-        r_mj = np.asarray(xmat, np.float64).reshape(3, 3)
-        rot = np.diag([1.0, -1.0, -1.0]) @ r_mj.T
-        return cls(rot, -rot @ np.asarray(pos, np.float64))
-
-    @property
-    def centre(self) -> FloatArray:
-        """Camera centre in the world [m]."""
-        return np.asarray(-self.rotation.T @ self.translation, np.float64)
-
-    def project(self, points_m: NDArray[np.floating], intr: Intrinsics) -> FloatArray:
-        """Pixels (N, 2) of world points (N, 3)."""
-        pc = np.asarray(points_m, np.float64) @ self.rotation.T + self.translation
-        return np.stack([intr.fx * pc[:, 0] / pc[:, 2] + intr.cx,
-                         intr.fy * pc[:, 1] / pc[:, 2] + intr.cy], axis=1)
-
-    def angle_to(self, other: CameraPose) -> float:
-        """Rotation between two poses [deg]."""
-        c = (np.trace(self.rotation @ other.rotation.T) - 1) / 2
-        return math.degrees(math.acos(float(np.clip(c, -1, 1))))
 
 
 @dataclass(frozen=True)
@@ -452,7 +351,7 @@ def pose_from_corners(corners_px: FloatArray, geom: GridGeometry, intr: Intrinsi
     """Camera pose from the image positions of the board's outer corners (TL, TR, BR, BL),
     and the RMS reprojection error [px]; the IPPE solution with the camera above the board
     (and nearest ``prior``, if given)."""
-    origin, a = geom._frame()
+    origin, a = geom.transform_board_to_world()
     local = np.array([[0, 0, 0], [geom.cols, 0, 0], [geom.cols, geom.rows, 0],
                       [0, geom.rows, 0]], np.float64) * geom.cell_m
     n, rvecs, tvecs, errs = cv2.solvePnPGeneric(

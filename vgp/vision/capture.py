@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vgp.vision import VisionError
-from vgp.vision.board import CameraPose, Intrinsics
+from vgp.world.camera import CameraPose, Intrinsics
 
 UInt8Array = NDArray[np.uint8]
 FloatArray = NDArray[np.float64]
@@ -124,11 +124,21 @@ def _fresh_data(sim: Renderable) -> Any:
     return d
 
 
+def camera_pose_from_mujoco(position_m: NDArray[np.floating], xmat: NDArray[np.floating]
+                            ) -> CameraPose:
+    """The world-to-camera transform (OpenCV's camera frame: x right, y down, z forward) of a
+    MuJoCo camera at world ``position_m`` with orientation ``xmat`` (``data.cam_xmat``;
+    MuJoCo cameras look along their -z with y up)."""
+    rotation_mujoco_camera_to_world = np.asarray(xmat, np.float64).reshape(3, 3)
+    rotation = np.diag([1.0, -1.0, -1.0]) @ rotation_mujoco_camera_to_world.T
+    return CameraPose(rotation, -rotation @ np.asarray(position_m, np.float64))
+
+
 def camera_pose(sim: Renderable, camera: str = "top", data: Any = None) -> CameraPose:
     """The camera's world pose as the model has it now."""
     cid = _camera_id(sim.model, camera)
     d = data if data is not None else _fresh_data(sim)
-    return CameraPose.from_mujoco(np.array(d.cam_xpos[cid]), np.array(d.cam_xmat[cid]))
+    return camera_pose_from_mujoco(np.array(d.cam_xpos[cid]), np.array(d.cam_xmat[cid]))
 
 
 def intrinsics(sim: Renderable, width: int, height: int, camera: str = "top") -> Intrinsics:

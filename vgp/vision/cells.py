@@ -32,8 +32,9 @@ from vgp.vision.features import (
     grey_and_chroma,
     split_cells,
 )
-from vgp.vision.letters import LETTER_COLOURS, Colour
+from vgp.vision.letters import LETTER_COLOURS
 from vgp.vision.mlp import MLP, load_mlp
+from vgp.world.glyphs import Colour
 
 #: Class name of the network's reject output (foreign symbols, blocks half-way).
 UNKNOWN = "?"

@@ -25,7 +25,7 @@ Port
 The expected 3D port is mapped to the top view (each stack's height and top container) and
 compared stack by stack: ``dm = sum |expected height - observed height| + 1 per stack whose top
 container is read and is another one (or whose top letter is read and is not the expected
-container's, :func:`vgp.exec.port_layout.container_labels`) + unknown_cost per stack whose
+container's, :func:`vgp.world.port_layout.container_labels`) + unknown_cost per stack whose
 unread top has the wrong colour or size``. Atoms are the port domain's: ``("free", cell)`` for
 the cells whose filling differs, and ``("small-at"/"large-at", container, cell)`` for a top
 container read elsewhere than expected.
@@ -40,12 +40,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from vgp.exec.port_layout import container_labels
 from vgp.model.mixed_pieces import Cell, Grid, cell_name, grid_cells, letter_colour
 from vgp.model.port import Cell as PortCell
 from vgp.model.port import PortScenario, PortState, Size
 from vgp.vision import VisionError
 from vgp.vision.observe import UNKNOWN_TOKEN, Observation, PortObservation
+from vgp.world.port_layout import container_labels
 
 Atom = tuple[str, ...]
 MISSING_COST = 2.0

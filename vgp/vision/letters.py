@@ -7,7 +7,9 @@ lines, uneven light, blur, noise and a slightly wrong rectification. Everything 
 one ``numpy.random.Generator`` so a seed fixes the data set.
 
 Images are RGB ``uint8`` (MuJoCo's order); ``cv2`` only draws, so the order does not matter
-to it.
+to it. The clean glyphs (:func:`clean_glyph`) are the letters the scene paints on its blocks:
+:mod:`vgp.world.glyphs` holds them as an atlas, ``glyph_atlas()`` saved with
+``numpy.savez_compressed``.
 """
 
 from __future__ import annotations
@@ -15,22 +17,15 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from enum import Enum
 
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
 from vgp.vision import VisionError
+from vgp.world.glyphs import FACE_LEVELS, GLYPH_PX, Colour
 
 Image = NDArray[np.uint8]
-
-class Colour(Enum):
-    """Colour of a block's top face."""
-
-    BLACK = "black"
-    WHITE = "white"
-
 
 BLACK_LETTERS: tuple[str, ...] = ("A", "V", "S", "K", "P", "F")
 WHITE_LETTERS: tuple[str, ...] = ("X", "Y", "Z", "T", "U", "W")
@@ -131,9 +126,11 @@ def _pick(rng: np.random.Generator | None, lo_hi: tuple[float, float]) -> float:
 
 def _face_levels(colour: Colour, rng: np.random.Generator | None) -> tuple[float, float]:
     """Grey level of the face and of the ink drawn on it."""
+    if rng is None:
+        return FACE_LEVELS[colour]
     if colour is Colour.BLACK:
-        return (30.0, 235.0) if rng is None else (rng.uniform(12, 55), rng.uniform(215, 250))
-    return (230.0, 25.0) if rng is None else (rng.uniform(215, 248), rng.uniform(8, 50))
+        return rng.uniform(12, 55), rng.uniform(215, 250)
+    return rng.uniform(215, 248), rng.uniform(8, 50)
 
 
 def _draw_shape(mask: NDArray[np.uint8], name: str, size: int, thick: int) -> None:
@@ -204,17 +201,16 @@ def _glyph_mask(
     return out
 
 
-def face_texture(symbol: str, colour: Colour, side_px: int = 256) -> Image:
-    """A clean top-face texture (RGB), e.g. for the MuJoCo scene's box materials.
+def clean_glyph(symbol: str, side_px: int = GLYPH_PX) -> NDArray[np.uint8]:
+    """Ink mask (0..255) of ``symbol`` on a clean face of ``side_px`` (``Augment.none()``: the
+    first font, centred, the middle of the training's glyph sizes and stroke widths)."""
+    return _glyph_mask(symbol, side_px, Augment.none(), None)
 
-    Using it for the simulated blocks keeps the rendered letters inside the training
-    distribution (same fonts, glyph size and stroke width as ``Augment.none()``).
-    """
-    aug = Augment.none()
-    face, ink = _face_levels(colour, None)
-    mask = _glyph_mask(symbol, side_px, aug, None).astype(np.float32) / 255.0
-    grey = face + (ink - face) * mask
-    return np.repeat(np.clip(grey, 0, 255).astype(np.uint8)[:, :, None], 3, axis=2)
+
+def glyph_atlas() -> dict[str, NDArray[np.uint8]]:
+    """The twelve letters' clean glyphs at ``GLYPH_PX``: the atlas the scene paints from
+    (``vgp/data/glyphs.npz``, :mod:`vgp.world.glyphs`)."""
+    return {letter: clean_glyph(letter) for letter in LETTERS}
 
 
 def _render_face(

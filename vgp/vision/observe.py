@@ -12,7 +12,7 @@ it, each stack's height from the depth image, so the observed port is 3D: a stac
 ``h`` has its top container read at tier ``h`` and ``h - 1`` containers under it that the
 camera cannot identify. A large container is recognised by its top spanning two neighbouring
 stacks of one height with no gap between them in depth. Containers wear the mixed pieces'
-12 letters, assigned to their names by :func:`vgp.exec.port_layout.container_labels`; the
+12 letters, assigned to their names by :func:`vgp.world.port_layout.container_labels`; the
 letter read and the top's size give back the container's name.
 """
 
@@ -27,15 +27,12 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from vgp.exec.layout import BoardLayout
-from vgp.exec.port_layout import PortLayout, container_labels, containers_by_label
 from vgp.model.mixed_pieces import Cell, Grid, MixedPiecesScenario
 from vgp.model.port import PortScenario, Size
 from vgp.vision import VisionError
 from vgp.vision.board import (
     BoardFit,
     BoardNotFound,
-    GridGeometry,
     Plane,
     board_mask,
     find_board,
@@ -52,6 +49,14 @@ from vgp.vision.capture import Frame, Perturbation, capture
 from vgp.vision.cells import LetterRecogniser, board_planes
 from vgp.vision.features import CELL_PX
 from vgp.vision.register import register_footprint
+from vgp.world.camera import GridGeometry
+from vgp.world.layout import BoardLayout, board_geometry
+from vgp.world.port_layout import (
+    PortLayout,
+    container_labels,
+    containers_by_label,
+    port_geometry,
+)
 
 UNKNOWN_TOKEN = "?"
 
@@ -129,22 +134,6 @@ class Observation:
 
 
 # ---------------------------------------------------------------------------------- geometry
-
-
-def board_geometry(layout: BoardLayout) -> GridGeometry:
-    """The mixed-pieces board as :mod:`vgp.exec.layout` puts it in the world."""
-    return GridGeometry(layout.rows, layout.cols, layout.cell_size_m,
-                        (layout.centre_x_m + layout.depth_m / 2,
-                         layout.centre_y_m + layout.width_m / 2), layout.top_z_m)
-
-
-def port_geometry(layout: PortLayout) -> GridGeometry:
-    """The port floor: row 0 is the far bay (``depth``), row ``depth - 1`` bay 1; column
-    ``k`` is the scenario's column ``k + 1``."""
-    p = layout.pitch_m
-    return GridGeometry(layout.depth, layout.width, p,
-                        (layout.x_of(layout.depth) + p / 2, layout.y_of(1) + p / 2),
-                        layout.floor_z_m)
 
 
 def cells_in_view(fit: BoardFit, height_m: float, margin_px: float = 1.0) -> NDArray[np.bool_]:

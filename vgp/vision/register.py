@@ -35,15 +35,8 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from vgp.vision.board import (
-    BoardNotFound,
-    CameraPose,
-    DetectConfig,
-    Intrinsics,
-    Plane,
-    board_mask,
-    plane_from_pose,
-)
+from vgp.vision.board import BoardNotFound, DetectConfig, Plane, board_mask, plane_from_pose
+from vgp.world.camera import CameraPose, Intrinsics
 
 FloatArray = NDArray[np.float64]
 UInt8Array = NDArray[np.uint8]

@@ -2,8 +2,9 @@
 
 The arm's base stands on the table top, the world's z = 0 plane; the board lies in front of it
 (+x). Cell (row, col) maps to the world as the top camera sees it: row 0 is the far edge (+x),
-column 0 the left edge (+y), so the top image reads like the scenario's text grid. Vision code
-can map cells to pixels with :func:`top_camera_pixel` without importing the simulator.
+column 0 the left edge (+y), so the top image reads like the scenario's text grid. The scene
+(:mod:`vgp.exec.scene`) is built from this layout; vision maps cells to pixels with
+:func:`board_geometry` and a :mod:`vgp.world.camera` model, or :func:`top_camera_pixel`.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ import math
 from dataclasses import dataclass
 
 from vgp.model.mixed_pieces import Cell
+from vgp.world.camera import GridGeometry
 
 TOP_CAMERA_FOVY_DEG = 25.0  # narrow, so the camera sits high and sees the cells nearly square
 #: Top image side over board side, at least: an 8x8 board still gets 50 px per cell in a
@@ -76,6 +78,13 @@ class BoardLayout:
         x = self.centre_x_m + self.depth_m / 2 - (k + 0.5) * 1.5 * self.block_size_m
         y = self.centre_y_m - self.width_m / 2 - 0.08
         return x, y
+
+
+def board_geometry(layout: BoardLayout) -> GridGeometry:
+    """The board's cells as a grid on the board plane (row 0 the far edge, column 0 the left)."""
+    return GridGeometry(layout.rows, layout.cols, layout.cell_size_m,
+                        (layout.centre_x_m + layout.depth_m / 2,
+                         layout.centre_y_m + layout.width_m / 2), layout.top_z_m)
 
 
 def framing_distance(half_side_m: float, fovy_deg: float, margin: float = TOP_CAMERA_MARGIN,
