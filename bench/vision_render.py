@@ -30,15 +30,16 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np
 
+from vgp.exec.camera import Perturbation, capture, release_renderers
 from vgp.exec.port_sim import PortSimulation
 from vgp.exec.sim import Simulation
 from vgp.model.mixed_pieces import LETTERS, generate
 from vgp.model.port import generate_port
 from vgp.vision.board import BoardNotFound
-from vgp.vision.capture import Frame, Perturbation, capture, release_renderers
 from vgp.vision.cells import LetterRecogniser
 from vgp.vision.compare import port_top_view
 from vgp.vision.observe import PortObservation, observe, read_board
+from vgp.world.camera import Frame
 from vgp.world.layout import BoardLayout, board_geometry
 
 TRUTH = (*LETTERS, ".")
@@ -82,8 +83,9 @@ def _mixed(args: argparse.Namespace, rec: LetterRecogniser) -> None:
         sc = generate(8, 8, n_blocks, labels, int(rng.integers(1 << 30)))
         sim = Simulation(sc.initial, sc.cell_size, sc.arm)
         p = Perturbation.random(rng, shift_m=args.shift, turn_deg=args.turn)
+        t0 = time.perf_counter()
         frame = capture(sim, args.size, args.size, p, rng)
-        render.append(frame.render_s)
+        render.append(time.perf_counter() - t0)
         truth = sim.world_state().grid
         layout = sim.layout
         sim.close()
@@ -200,7 +202,7 @@ def _port(args: argparse.Namespace, rec: LetterRecogniser) -> None:
         sim.close()
         t0 = time.perf_counter()
         try:
-            obs = observe(frame, sc, recogniser=rec, layout=sim.layout)
+            obs = observe(frame, sc, sim.layout, recogniser=rec)
         except BoardNotFound as e:
             lost += 1
             total += len(truth)

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from vgp.exec.camera import capture
 from vgp.model.mixed_pieces import MixedPiecesScenario
 from vgp.model.plan import Action, parse_action
 from vgp.model.port import PortScenario, load_port
@@ -29,7 +30,6 @@ from vgp.replan.replanner import Replanner
 from vgp.replan.sim_world import SimWorld, port_state_from, resolve_unread
 from vgp.replan.world import MixedState, State, StepReport
 from vgp.solve import load_scenario
-from vgp.vision.capture import capture
 from vgp.vision.observe import CellObservation, Observation, read_board
 
 ROOT = Path(__file__).resolve().parents[2]

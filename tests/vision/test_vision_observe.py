@@ -13,19 +13,21 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 import pytest
 
+from vgp.exec.camera import Perturbation, capture
 from vgp.exec.port_sim import PortSimulation
 from vgp.exec.sim import Simulation
 from vgp.model.mixed_pieces import LETTERS, Grid, MixedPiecesScenario, generate
-from vgp.model.port import PortState, load_port
+from vgp.model.port import PortScenario, PortState, load_port
 from vgp.model.yamlio import load_yaml
+from vgp.vision import VisionError
 from vgp.vision.board import BoardNotFound, find_board
-from vgp.vision.capture import Perturbation, capture
 from vgp.vision.cells import LetterRecogniser
 from vgp.vision.compare import compare, compare_port
 from vgp.vision.letters import clean_glyph
 from vgp.vision.observe import Observation, PortObservation, annotate, observe
 from vgp.world.glyphs import Colour, shade
 from vgp.world.layout import board_geometry
+from vgp.world.port_layout import PortLayout
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -39,11 +41,18 @@ def _scenario(grid: Grid) -> MixedPiecesScenario:
     return MixedPiecesScenario(len(grid), len(grid[0]), 0.05, (0, 0), grid, grid)
 
 
+def _look(sim: Simulation | PortSimulation, sc: MixedPiecesScenario | PortScenario,
+          rec: LetterRecogniser, p: Perturbation | None = None,
+          rng: np.random.Generator | None = None) -> Observation | PortObservation:
+    """The simulated top camera's 640 x 640 frame of ``sim`` now, read by vision."""
+    return observe(capture(sim, perturbation=p, rng=rng), sc, sim.layout, recogniser=rec)
+
+
 def _observe(grid: Grid, rec: LetterRecogniser, p: Perturbation | None = None
              ) -> tuple[Observation, Simulation]:
     sc = _scenario(grid)
     sim = Simulation.from_scenario(sc)
-    obs = observe(sim, sc, recogniser=rec, perturbation=p, rng=np.random.default_rng(1))
+    obs = _look(sim, sc, rec, p, np.random.default_rng(1))
     assert isinstance(obs, Observation)
     return obs, sim
 
@@ -121,7 +130,7 @@ def test_small_boards_with_blocks_on_the_edge(rec: LetterRecogniser, perturbed: 
     for g, cell in [(grid, 0.05), (narrow, 0.04)]:
         sc = MixedPiecesScenario(len(g), len(g[0]), cell, (0, 0), g, g)
         sim = Simulation.from_scenario(sc)
-        obs = observe(sim, sc, recogniser=rec, perturbation=p, rng=np.random.default_rng(3))
+        obs = _look(sim, sc, rec, p, np.random.default_rng(3))
         assert isinstance(obs, Observation) and obs.fit.from_image
         assert obs.grid == sim.world_state().grid == g and not obs.unknown
         assert obs.frame is not None and obs.frame.true_pose is not None
@@ -138,7 +147,7 @@ def test_misplaced_block_is_not_read_as_placed(rec: LetterRecogniser) -> None:
     sim.move_block(x_block.name, (1, 1), offset_m=(0.0, -0.45 * 0.05))  # half-way to (1, 2)
     truth = sim.world_state()
     assert truth.misplaced
-    obs = observe(sim, sc, recogniser=rec)
+    obs = _look(sim, sc, rec)
     assert isinstance(obs, Observation)
     assert obs.grid[0][1] == "A" and obs.grid[2][2] == "K"
     assert obs.grid[1][1] != "X" or obs.cells[1][1].flagged
@@ -158,7 +167,7 @@ def test_unknown_symbol_is_rejected(rec: LetterRecogniser) -> None:
     face = np.ascontiguousarray(np.rot90(shade(clean_glyph("star", w), Colour.WHITE), k=-1))
     data = m.tex_data[adr : adr + 6 * w * w * n].reshape(6 * w, w, n)
     data[4 * w : 5 * w] = face  # the +z face of the cube texture
-    obs = observe(sim, sc, recogniser=rec)
+    obs = _look(sim, sc, rec)
     assert isinstance(obs, Observation)
     assert obs.cells[1][1].occupied and obs.cells[1][1].letter is None
     assert obs.cells[1][1].token == "?" and obs.grid[0][0] == "A"
@@ -178,9 +187,14 @@ def test_board_found_without_a_prior_and_annotated(rec: LetterRecogniser) -> Non
     assert np.abs(fit.corners_px - true_px).max() < 1.5
     with pytest.raises(BoardNotFound):
         find_board(np.full_like(frame.rgb, 128), geom, frame.intrinsics, frame.nominal_pose)
-    obs = observe(frame, sc, recogniser=rec, layout=sim.layout)
+    obs = observe(frame, sc, sim.layout, recogniser=rec)
     img = annotate(obs)
     assert img.shape == frame.rgb.shape and not np.array_equal(img, frame.rgb)
+    port = load_port(load_yaml(ROOT / "problems" / "port" / "small.yaml"))
+    with pytest.raises(VisionError, match="BoardLayout"):
+        observe(frame, sc, PortLayout.for_scenario(port), recogniser=rec)
+    with pytest.raises(VisionError, match="PortLayout"):
+        observe(frame, port, sim.layout, recogniser=rec)
     sim.close()
 
 
@@ -210,7 +224,7 @@ def test_port_stacks_of_different_heights(tmp_path: Path, rec: LetterRecogniser)
     path.write_text(PORT_YAML)
     sc = load_port(load_yaml(path))
     sim = PortSimulation(sc)
-    obs = observe(sim, sc, recogniser=rec)
+    obs = _look(sim, sc, rec)
     assert isinstance(obs, PortObservation)
     assert obs.heights() == sim.stack_heights()
     assert {k: v for k, v in obs.heights().items() if v} == \
@@ -227,7 +241,7 @@ def test_port_top_labels(tmp_path: Path, rec: LetterRecogniser) -> None:
     path.write_text(PORT_YAML)
     sc = load_port(load_yaml(path))
     sim = PortSimulation(sc)
-    obs = observe(sim, sc, recogniser=rec)
+    obs = _look(sim, sc, rec)
     assert isinstance(obs, PortObservation)
     assert obs.fit.source == "depth"
     assert obs.tops() == {(1, 1): "A", (1, 2): "K", (2, 1): "Z", (2, 2): "Z"}
@@ -239,7 +253,7 @@ def test_port_top_labels(tmp_path: Path, rec: LetterRecogniser) -> None:
 def test_port_scenario_file_heights(rec: LetterRecogniser) -> None:
     sc = load_port(load_yaml(ROOT / "problems" / "port" / "small.yaml"))
     sim = PortSimulation(sc)
-    obs = observe(sim, sc, recogniser=rec, perturbation=Perturbation(
+    obs = _look(sim, sc, rec, Perturbation(
         camera_shift_m=(0.005, 0.005, 0.0), light_gain=0.8, noise_sigma=3.0,
         depth_noise_m=0.001))
     assert isinstance(obs, PortObservation)
@@ -282,7 +296,7 @@ def test_port_under_camera_error_names_containers_by_their_letters(rec: LetterRe
     sim = PortSimulation(sc)
     p = Perturbation(camera_shift_m=(-0.02, 0.02, 0.02), camera_turn_deg=(2.0, -2.0, 2.0),
                      light_gain=0.7, noise_sigma=4.0, depth_noise_m=0.001)
-    obs = observe(sim, sc, recogniser=rec, perturbation=p)
+    obs = _look(sim, sc, rec, p)
     assert isinstance(obs, PortObservation) and obs.fit.source == "depth"
     ws = sim.world_state()
     assert obs.heights() == sim.stack_heights(ws)
@@ -298,7 +312,7 @@ def test_port_brp_containers_c1_to_c9(rec: LetterRecogniser) -> None:
     five high (the tallest the camera must frame) is read with its top."""
     sc = load_port(load_yaml(ROOT / "problems" / "port" / "brp_3x3.yaml"))
     sim = PortSimulation(sc)
-    obs = observe(sim, sc, recogniser=rec)
+    obs = _look(sim, sc, rec)
     assert isinstance(obs, PortObservation)
     assert obs.heights() == {(1, 1): 3, (1, 2): 3, (1, 3): 3}
     assert obs.tops() == {(1, 1): "c1", (1, 2): "c5", (1, 3): "c4"}
@@ -313,7 +327,7 @@ def test_port_wrong_top_is_a_difference(tmp_path: Path, rec: LetterRecogniser) -
     path.write_text(PORT_YAML)
     sc = load_port(load_yaml(path))
     sim = PortSimulation(sc)
-    obs = observe(sim, sc, recogniser=rec)
+    obs = _look(sim, sc, rec)
     assert isinstance(obs, PortObservation)
     state = sim.world_state().state
     pos = dict(state.positions)

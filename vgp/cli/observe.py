@@ -1,5 +1,8 @@
 """``vgp observe SCENARIO.yaml``: build and render the scenario's scene, run vision on it.
 
+The simulated top camera (:mod:`vgp.exec.camera`) renders a frame; vision
+(:mod:`vgp.vision.observe`) reads it with the scene's layout.
+
 Prints the observed board in the scenario's own text form (the tokens of its ``initial:``
 block for mixed pieces, of its ``bays:`` block for the port; ``?`` marks a cell or container
 that cannot be read), writes the camera image annotated with the cells, letters and
@@ -59,9 +62,9 @@ def run_observe(args: argparse.Namespace) -> int:
     import numpy as np
 
     from vgp.errors import InputError
+    from vgp.exec.camera import Perturbation, capture
     from vgp.model.mixed_pieces import grid_text
     from vgp.model.port import PortScenario
-    from vgp.vision.capture import Perturbation
     from vgp.vision.compare import compare, compare_port
     from vgp.vision.observe import Observation, PortObservation, annotate, observe
 
@@ -77,8 +80,8 @@ def run_observe(args: argparse.Namespace) -> int:
 
         psim = PortSimulation(scenario)
         try:
-            obs = observe(psim, scenario, width=args.size, height=args.size,
-                          perturbation=perturbation, rng=rng)
+            frame = capture(psim, args.size, args.size, perturbation, rng)
+            obs = observe(frame, scenario, psim.layout)
             ws = psim.world_state()
         finally:
             psim.close()
@@ -93,8 +96,8 @@ def run_observe(args: argparse.Namespace) -> int:
 
         sim = Simulation.from_scenario(scenario)
         try:
-            obs = observe(sim, scenario, width=args.size, height=args.size,
-                          perturbation=perturbation, rng=rng)
+            frame = capture(sim, args.size, args.size, perturbation, rng)
+            obs = observe(frame, scenario, sim.layout)
             truth = sim.world_state()
         finally:
             sim.close()

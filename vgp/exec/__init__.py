@@ -5,10 +5,10 @@ Modules, in pipeline order: ``robot`` (the arm model shared by Pinocchio and MuJ
 ``scene`` (the mixed-pieces MjSpec scene), ``port_scene`` (the port's), ``port_moves`` (port
 plan steps as container moves), ``motion`` (waypoints, trajectories), ``physics`` (the
 domain-free simulated arm: servos, vacuum, drift, rendering), ``sim``/``port_sim`` (each
-domain's plan steps and world state read back), ``events`` (seeded exogenous changes),
-``executor`` (a whole plan) and ``video``. The geometry (layouts, camera model, glyphs) is
-:mod:`vgp.world`'s; execution never imports :mod:`vgp.vision`. Only this package imports
-MuJoCo; the planner never does.
+domain's plan steps and world state read back), ``camera`` (the simulated top camera: the
+frames vision reads), ``events`` (seeded exogenous changes), ``executor`` (a whole plan) and
+``video``. The geometry (layouts, camera model, glyphs) is :mod:`vgp.world`'s; execution never
+imports :mod:`vgp.vision`. Only this package imports MuJoCo; the planner never does.
 """
 
 import os

@@ -46,7 +46,9 @@ SERVO_TORQUE_SHARE = 0.8  # of a joint's torque limit that damping may take at f
 
 
 class RenderError(VgpError):
-    """No OpenGL context for offscreen rendering (usually MUJOCO_GL set too late)."""
+    """An image that cannot be rendered: no OpenGL context for offscreen rendering (usually
+    MUJOCO_GL set too late), an image larger than the scene's offscreen buffer, no such
+    camera."""
 
 
 @dataclass(frozen=True)

@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from vgp.exec.camera import Perturbation, capture, release_renderers
 from vgp.exec.ik import IKError
 from vgp.exec.motion import action_cell
 from vgp.exec.physics import ARM_GEOM_GROUP, ArmSimulation, SimOptions
@@ -72,7 +73,6 @@ from vgp.model.port import Cell as PortCell
 from vgp.model.port import PortScenario, PortState, Size
 from vgp.replan.disturb import Move, Schedule, resolve
 from vgp.replan.world import MixedState, State, StepReport
-from vgp.vision.capture import Perturbation, capture
 from vgp.vision.cells import LetterRecogniser
 from vgp.vision.observe import (
     UNKNOWN_TOKEN,
@@ -270,8 +270,6 @@ class SimWorld:
             self.frames.close()
             self.frames = None
         self.sim.close()
-        from vgp.vision.capture import release_renderers
-
         release_renderers()
 
     def __enter__(self) -> SimWorld:

@@ -4,8 +4,11 @@
 Slate letter features, ``mlp`` is the one-hidden-layer backpropagation network, ``cells``
 reads a rectified board image cell by cell and ``train`` fits the shipped model. ``board``
 finds the board in a camera image and recovers the camera pose, ``register`` does it for the
-port from depth, ``capture`` renders the simulated top camera, ``observe`` turns a frame into
-the observed world model and ``compare`` measures it against the expected one.
+port from depth, ``observe`` turns a frame into the observed world model and ``compare``
+measures it against the expected one.
+
+Vision reads images with the geometry of :mod:`vgp.world` (a camera model, a layout) and
+imports nothing of :mod:`vgp.exec`: rendering a simulated image is execution's.
 """
 
 from vgp.errors import VgpError

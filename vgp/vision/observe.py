@@ -14,6 +14,10 @@ camera cannot identify. A large container is recognised by its top spanning two 
 stacks of one height with no gap between them in depth. Containers wear the mixed pieces'
 12 letters, assigned to their names by :func:`vgp.world.port_layout.container_labels`; the
 letter read and the top's size give back the container's name.
+
+Vision reads a :class:`vgp.world.camera.Frame` (an image and the camera model it was taken
+with) against the scene's layout (:mod:`vgp.world.layout`, :mod:`vgp.world.port_layout`);
+where the image comes from (the simulator's camera, ``vgp.exec.camera``) is the caller's.
 """
 
 from __future__ import annotations
@@ -45,11 +49,10 @@ from vgp.vision.board import (
     refine_with_plane,
     world_points,
 )
-from vgp.vision.capture import Frame, Perturbation, capture
 from vgp.vision.cells import LetterRecogniser, board_planes
 from vgp.vision.features import CELL_PX
 from vgp.vision.register import register_footprint
-from vgp.world.camera import GridGeometry
+from vgp.world.camera import Frame, GridGeometry
 from vgp.world.layout import BoardLayout, board_geometry
 from vgp.world.port_layout import (
     PortLayout,
@@ -148,15 +151,6 @@ def cells_in_view(fit: BoardFit, height_m: float, margin_px: float = 1.0) -> NDA
 # ----------------------------------------------------------------------------- mixed pieces
 
 
-def _frame_of(source: Any, width: int, height: int, perturbation: Perturbation | None,
-              rng: np.random.Generator | None, depth: bool) -> Frame:
-    if isinstance(source, Frame):
-        return source
-    if hasattr(source, "model") and hasattr(source, "data"):
-        return capture(source, width, height, perturbation, rng, depth=depth)
-    raise VisionError(f"cannot observe a {type(source).__name__}: give a simulation or a Frame")
-
-
 #: What a pixel that is no block top is painted (the synthetic training boards' clean tan).
 BOARD_FILL = (185, 135, 85)
 
@@ -233,26 +227,23 @@ def read_board(frame: Frame, layout: BoardLayout, recogniser: LetterRecogniser |
     return Observation(cells, fit, time.perf_counter() - t0, top, frame, board)
 
 
-def observe(source: Any, scenario: MixedPiecesScenario | PortScenario, *,
-            recogniser: LetterRecogniser | None = None, width: int = 640, height: int = 640,
-            perturbation: Perturbation | None = None, rng: np.random.Generator | None = None,
-            layout: BoardLayout | PortLayout | None = None) -> Observation | PortObservation:
-    """The Observed World Model of a simulation (rendered now) or of a captured ``Frame``.
+def observe(frame: Frame, scenario: MixedPiecesScenario | PortScenario,
+            layout: BoardLayout | PortLayout, *, recogniser: LetterRecogniser | None = None
+            ) -> Observation | PortObservation:
+    """The Observed World Model of one frame of the scenario's scene, laid out as ``layout``
+    (a :class:`BoardLayout` for mixed pieces, a :class:`PortLayout` for the port).
 
-    The layout is the simulation's when it has one, else the one ``vgp.exec`` builds for the
-    scenario. Raises :class:`vgp.vision.board.BoardNotFound` when the board is not in view.
+    Raises :class:`vgp.vision.board.BoardNotFound` when the board is not in view.
     """
     if isinstance(scenario, PortScenario):
-        lay_p = layout if isinstance(layout, PortLayout) else getattr(source, "layout", None)
-        if not isinstance(lay_p, PortLayout):
-            lay_p = PortLayout.for_scenario(scenario)
-        frame = _frame_of(source, width, height, perturbation, rng, depth=True)
-        return read_port(frame, scenario, lay_p, recogniser)
-    lay = layout if isinstance(layout, BoardLayout) else getattr(source, "layout", None)
-    if not isinstance(lay, BoardLayout):
-        lay = BoardLayout.for_board(scenario.rows, scenario.cols, scenario.cell_size)
-    frame = _frame_of(source, width, height, perturbation, rng, depth=True)
-    return read_board(frame, lay, recogniser)
+        if not isinstance(layout, PortLayout):
+            raise VisionError(f"a port is observed with its PortLayout, not a "
+                              f"{type(layout).__name__}")
+        return read_port(frame, scenario, layout, recogniser)
+    if not isinstance(layout, BoardLayout):
+        raise VisionError(f"a mixed-pieces board is observed with its BoardLayout, not a "
+                          f"{type(layout).__name__}")
+    return read_board(frame, layout, recogniser)
 
 
 # --------------------------------------------------------------------------------------- port

@@ -1,4 +1,4 @@
-"""The pinhole camera model: intrinsics, pose, a grid of cells on a plane.
+"""The pinhole camera model and the image a camera gives: intrinsics, pose, a grid on a plane.
 
 Pixel coordinates are OpenCV's: pixel ``i`` is centred on ``i``, x right, y down. The camera
 frame is OpenCV's too (x right, y down, z forward along the optical axis). World points are
@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
+UInt8Array = NDArray[np.uint8]
 
 
 @dataclass(frozen=True)
@@ -115,3 +116,19 @@ class GridGeometry:
         a = np.column_stack([ex, ey, np.cross(ex, ey)])
         return np.array([self.corner_m[0], self.corner_m[1], self.plane_z_m]), a
 
+
+@dataclass(frozen=True)
+class Frame:
+    """One camera image and the camera model it was taken with: what vision reads.
+
+    ``nominal_pose`` is the pose the cell's calibration gives (it may be off by a few degrees
+    and centimetres: vision finds the true one from the image). ``true_pose`` is the pose the
+    image was really taken from when that is known (a simulated camera), for checking what
+    vision finds; vision never reads it.
+    """
+
+    rgb: UInt8Array  # (H, W, 3)
+    depth: NDArray[np.float32] | None  # (H, W) [m] along the camera axis
+    intrinsics: Intrinsics
+    nominal_pose: CameraPose | None
+    true_pose: CameraPose | None = None

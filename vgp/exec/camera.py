@@ -1,11 +1,12 @@
-"""Grab RGB and depth from a simulated top camera, optionally under perturbed conditions.
+"""The simulated top camera: RGB and depth rendered from a simulation, with the camera model
+vision needs, optionally under perturbed conditions.
 
 A :class:`Perturbation` moves and turns the camera, changes the lights, and adds blur and
 sensor noise, so the vision pipeline is exercised on what a real cell would give. Camera and
 lights are changed in the compiled ``MjModel`` of the simulation for the one capture and put
-back after it (the scene itself, built by ``vgp.exec``, is not touched); blur and noise are
-applied to the rendered image. The frame keeps the *nominal* camera pose (what the cell's
-calibration says) for the vision code and the *true* one for checking it.
+back after it (the scene itself is not touched); blur and noise are applied to the rendered
+image. The :class:`vgp.world.camera.Frame` keeps the *nominal* camera pose (what the cell's
+calibration says) for vision and the *true* one for checking it.
 """
 
 from __future__ import annotations
@@ -14,30 +15,18 @@ import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import cv2
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from vgp.vision import VisionError
-from vgp.world.camera import CameraPose, Intrinsics
+from vgp.exec.physics import ARM_GEOM_GROUP, ArmSimulation, RenderError
+from vgp.world.camera import CameraPose, Frame, Intrinsics
 
 UInt8Array = NDArray[np.uint8]
 FloatArray = NDArray[np.float64]
-
-
-class Renderable(Protocol):
-    """What ``capture`` needs of a simulation (``vgp.exec`` ``Simulation``/``PortSimulation``)."""
-
-    model: Any
-    data: Any
-
-    def render(self, camera: str = ..., width: int = ..., height: int = ...,
-               show_arm: bool = ...) -> Any: ...
-
-    def render_depth(self, camera: str = ..., width: int = ..., height: int = ...,
-                     show_arm: bool = ...) -> Any: ...
 
 
 @dataclass(frozen=True)
@@ -72,18 +61,6 @@ class Perturbation:
         )
 
 
-@dataclass(frozen=True)
-class Frame:
-    """One top-camera capture: images, intrinsics, the nominal and the true camera pose."""
-
-    rgb: UInt8Array  # (H, W, 3)
-    depth: NDArray[np.float32] | None  # (H, W) [m] along the camera axis
-    intrinsics: Intrinsics
-    nominal_pose: CameraPose | None
-    true_pose: CameraPose | None = None
-    render_s: float = 0.0
-
-
 def _quat_from_rotvec(rv: NDArray[np.floating]) -> FloatArray:
     angle = float(np.linalg.norm(rv))
     if angle < 1e-12:
@@ -103,17 +80,15 @@ def _camera_id(model: Any, camera: str) -> int:
     try:
         return int(model.camera(camera).id)
     except KeyError:
-        raise VisionError(f"the scene has no camera {camera!r}") from None
+        raise RenderError(f"the scene has no camera {camera!r}") from None
 
 
-def _fresh_data(sim: Renderable) -> Any:
+def _fresh_data(sim: ArmSimulation) -> Any:
     """A copy of the simulation's state, forwarded: the sim's own data is never touched.
 
     (With MuJoCo's sleeping enabled, ``mj_forward`` on the sim's data does not recompute
     the static world body's cameras, so a changed ``cam_pos`` would not show.)
     """
-    import mujoco
-
     d = mujoco.MjData(sim.model)
     d.qpos[:] = sim.data.qpos
     d.time = sim.data.time
@@ -134,20 +109,21 @@ def camera_pose_from_mujoco(position_m: NDArray[np.floating], xmat: NDArray[np.f
     return CameraPose(rotation, -rotation @ np.asarray(position_m, np.float64))
 
 
-def camera_pose(sim: Renderable, camera: str = "top", data: Any = None) -> CameraPose:
+def camera_pose(sim: ArmSimulation, camera: str = "top", data: Any = None) -> CameraPose:
     """The camera's world pose as the model has it now."""
     cid = _camera_id(sim.model, camera)
     d = data if data is not None else _fresh_data(sim)
     return camera_pose_from_mujoco(np.array(d.cam_xpos[cid]), np.array(d.cam_xmat[cid]))
 
 
-def intrinsics(sim: Renderable, width: int, height: int, camera: str = "top") -> Intrinsics:
+def intrinsics(sim: ArmSimulation, width: int, height: int, camera: str = "top") -> Intrinsics:
+    """The camera's pinhole intrinsics for a ``width`` x ``height`` image."""
     return Intrinsics.from_fovy(float(sim.model.cam_fovy[_camera_id(sim.model, camera)]),
                                 width, height)
 
 
 @contextmanager
-def perturbed(sim: Renderable, p: Perturbation, camera: str = "top") -> Iterator[None]:
+def perturbed(sim: ArmSimulation, p: Perturbation, camera: str = "top") -> Iterator[None]:
     """Apply ``p``'s camera and light changes to the simulation's model; restore them after."""
     m = sim.model
     cid = _camera_id(m, camera)
@@ -188,11 +164,9 @@ def release_renderers() -> None:
     _RENDER_MODEL.clear()
 
 
-def _renderer(sim: Renderable, width: int, height: int) -> Any:
+def _renderer(sim: ArmSimulation, width: int, height: int) -> Any:
     """Offscreen renderers of the last simulation model seen, one per image size; a new
     model closes the old ones (a renderer keeps its model's textures in a GL context)."""
-    import mujoco
-
     if not _RENDER_MODEL or _RENDER_MODEL[0] is not sim.model:
         release_renderers()
         _RENDER_MODEL.append(sim.model)
@@ -201,7 +175,7 @@ def _renderer(sim: Renderable, width: int, height: int) -> Any:
         try:
             _RENDERERS[key] = mujoco.Renderer(sim.model, height, width)
         except (mujoco.FatalError, ValueError) as e:
-            raise VisionError(f"cannot create a {width}x{height} renderer: {e} (headless "
+            raise RenderError(f"cannot create a {width}x{height} renderer: {e} (headless "
                               "rendering needs MUJOCO_GL=egl before mujoco is imported; "
                               "images larger than the scene's offscreen buffer fail)") from None
     return _RENDERERS[key]
@@ -217,7 +191,7 @@ def degrade(rgb: UInt8Array, p: Perturbation, rng: np.random.Generator) -> UInt8
     return np.asarray(np.clip(img + 0.5, 0, 255), np.uint8)
 
 
-def capture(sim: Renderable, width: int = 640, height: int = 640,
+def capture(sim: ArmSimulation, width: int = 640, height: int = 640,
             perturbation: Perturbation | None = None, rng: np.random.Generator | None = None,
             camera: str = "top", depth: bool = True) -> Frame:
     """Render the top view (arm hidden) and its depth, under ``perturbation`` if given.
@@ -225,16 +199,9 @@ def capture(sim: Renderable, width: int = 640, height: int = 640,
     Renders from a copy of the simulation's state with this module's own renderer, so the
     simulation is left exactly as it was.
     """
-    import time
-
-    import mujoco
-
-    from vgp.exec.physics import ARM_GEOM_GROUP
-
     p = perturbation or Perturbation()
     rng = rng if rng is not None else np.random.default_rng(0)
     nominal = camera_pose(sim, camera)
-    t0 = time.perf_counter()
     opt = mujoco.MjvOption()
     opt.geomgroup[ARM_GEOM_GROUP] = 0
     r = _renderer(sim, width, height)
@@ -254,4 +221,4 @@ def capture(sim: Renderable, width: int = 640, height: int = 640,
         d = np.asarray(d + np.float32(p.depth_noise_m) *
                        rng.standard_normal(d.shape, dtype=np.float32), np.float32)
     return Frame(degrade(rgb, p, rng), d, intrinsics(sim, width, height, camera), nominal,
-                 true_pose, time.perf_counter() - t0)
+                 true_pose)
