@@ -45,9 +45,9 @@ from vgp.planning.validate import validate
 from vgp.rules import RulePolicy
 from vgp.rules.ast import RuleSet
 
-# With rules and a clock, the ground side gets this share of the time; the rest is kept for
-# the lifted descent, should grounding or search not finish (a 3x4 bay under load: grounding
-# took the whole second, the descent has a plan in milliseconds).
+# With rules and a clock, this share of the time limit is kept for the lifted descent, should
+# grounding or search not finish by then (a 3x4 bay under load: grounding took the whole
+# second, the descent has a plan in milliseconds).
 RESCUE_SHARE = 0.1
 # A budget run without a time limit still ends: the clock it is given [s].
 BUDGET_CLOCK_S = 3600.0
@@ -101,7 +101,9 @@ def _plan_gps(problem: Problem, options: PlanOptions, session: PlanningSession,
             # solves): where vgp chose it, the ground search gets the time left.
             found = _ground_fallback(problem, found.outcome, policy, deadline, session)
     else:
-        found = _ground(problem, strategy, policy, rules, deadline, session)
+        reserve = 0.0 if rules is None or options.time_limit is None else (
+            RESCUE_SHARE * options.time_limit)
+        found = _ground(problem, strategy, policy, rules, deadline, session, reserve)
     if options.improving and found.outcome.solved:
         found = _improve(problem, found, rules, policy, options, deadline)
     out = found.outcome
@@ -116,10 +118,11 @@ def _plan_gps(problem: Problem, options: PlanOptions, session: PlanningSession,
 
 
 def _ground(problem: Problem, strategy: str, policy: RulePolicy | None,
-            rules: RuleSet | None, deadline: float | None, session: PlanningSession) -> _Found:
-    """The ground engine's plan; with rules, the lifted descent where the clock (or the
-    grounding cap) ends the ground side."""
-    reserve = 0.0 if rules is None or deadline is None else RESCUE_SHARE * _left(deadline, 0.0)
+            rules: RuleSet | None, deadline: float | None, session: PlanningSession,
+            reserve: float = 0.0) -> _Found:
+    """The ground engine's plan, ending ``reserve`` seconds before the deadline; with rules,
+    the lifted descent in that reserve where the clock (or the grounding cap) ends the ground
+    side."""
     ground_deadline = None if deadline is None else deadline - reserve
     t0 = time.monotonic()
     why = ""
@@ -150,7 +153,7 @@ def _ground_fallback(problem: Problem, lifted_out: Outcome, policy: RulePolicy |
     """The ground search's outcome with the time left, after the lifted one's; the lifted
     outcome where the task is too large to ground."""
     try:
-        found = _ground(problem, "dfs", policy, None, deadline, session)
+        found = _ground(problem, "dfs", policy, None, deadline, session)  # no reserve left
     except PlanningError as e:  # beyond the grounding cap
         lifted_out.message += f"; no ground search: {e}"
         return _Found(lifted_out)
