@@ -239,7 +239,7 @@ def test_port_anytime_is_the_lifted_branch_and_bound(
 def test_a_lifted_descent_that_gives_up_proves_nothing(
     capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import vgp.gps.lifted_solve as lifted_solve
+    import vgp.gps.grounding_size as grounding_size
 
     port = str(ROOT / "tests/data/port/lifted_descent_gives_up.yaml")
     code, out, _ = run(capsys, "solve", port, "--strategy", "lifted", "--json")
@@ -248,7 +248,7 @@ def test_a_lifted_descent_that_gives_up_proves_nothing(
     assert "no applicable action" in d["message"]
     # where vgp itself chose the lifted engine (a task it deems too large to ground), the
     # ground search takes over with the time left
-    monkeypatch.setattr(lifted_solve, "LIFTED_ABOVE", 0)
+    monkeypatch.setattr(grounding_size, "LIFTED_ABOVE", 0)
     code, out, _ = run(capsys, "solve", port, "--json", "--time-limit", "20")
     d = json.loads(out)
     assert code == 0 and d["status"] == "solved" and d["valid"]

@@ -12,8 +12,9 @@ import pytest
 from vgp.cli import main
 from vgp.gps.engine import plan
 from vgp.gps.ground import ground
-from vgp.gps.lifted import LiftedPlanner, LiftedState, plan_lifted, possible_operators, replay
-from vgp.gps.lifted_solve import ground_size, prefer_lifted
+from vgp.gps.grounding_size import ground_size, possible_operators, prefer_lifted
+from vgp.gps.lifted import LiftedPlanner, LiftedState, plan_lifted
+from vgp.gps.replay import replay
 from vgp.model.mixed_pieces import CellDistances, cell_name, generate
 from vgp.model.plan import Action
 from vgp.rules import RulePolicy, ast, load_rules

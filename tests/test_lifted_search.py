@@ -10,8 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from vgp.gps.lifted import LiftedPlanner, LiftedState, plan_lifted, replay
+from vgp.gps.lifted import LiftedPlanner, LiftedState, plan_lifted
 from vgp.gps.lifted_search import discrepancy_search, plan_lifted_anytime
+from vgp.gps.replay import replay
 from vgp.gps.task import Task
 from vgp.model.brp import brp_scenario, min_max_relocations, parse_caserta
 from vgp.model.port import PortScenario

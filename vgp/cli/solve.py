@@ -78,7 +78,8 @@ def _solve_lifted(problem: Problem, args: argparse.Namespace, policy: RulePolicy
     """The lifted engine's outcome, asked for or chosen by vgp: ``too_big`` to ground, or
     ``bounded``: an anytime run with rules that declare a lower bound. Where vgp chose it,
     the ground engine helps where the lifted one is incomplete."""
-    from vgp.gps.lifted_solve import grounding_s, solve_lifted
+    from vgp.gps.grounding_size import grounding_s
+    from vgp.gps.lifted_solve import solve_lifted
     from vgp.solve import solve
 
     # A budget run must not depend on the clock: it waits for each first plan (the time
@@ -132,7 +133,7 @@ def _ground_fallback(lifted: Outcome, left: float, search: Callable[[float], Out
 
 
 def _too_big_to_ground(problem: Problem) -> bool:
-    from vgp.gps.lifted_solve import prefer_lifted
+    from vgp.gps.grounding_size import prefer_lifted
 
     return prefer_lifted(problem.task)
 

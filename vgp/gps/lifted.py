@@ -51,6 +51,8 @@ from functools import cache
 from typing import Any, ClassVar, cast
 
 from vgp.gps.ground import GroundTask
+from vgp.gps.grounding_size import possible_operators
+from vgp.gps.replay import replay
 from vgp.gps.task import Atom, Operator, Task, gc_paused, is_var, substitute
 from vgp.model.plan import Action
 from vgp.rules import ast
@@ -1363,46 +1365,6 @@ class LiftedPlanner:
         return got
 
 
-# ---------------------------------------------------------------- replay
-
-
-def replay(task: Task, plan: list[Action]) -> tuple[bool, int | None, str]:
-    """Apply ``plan`` to the task's initial state, checking every precondition (positive,
-    negative, equality), then the goal. (valid, cost, reason if not)."""
-    ops = {op.name: op for op in task.operators}
-    state = set(task.init)
-    cost = 0
-    for n, a in enumerate(plan, start=1):
-        op = ops.get(a.name)
-        if op is None or len(a.args) != len(op.params):
-            return False, None, f"step {n}: unknown action {a}"
-        b = dict(zip(op.variables, a.args, strict=True))
-        for (v, t), x in zip(op.params, a.args, strict=True):
-            if t is not None and not task.is_a(task.objects.get(x), t):
-                return False, None, f"step {n}: {a}: {x} is not a {t} ({v})"
-        if any(b.get(x, x) != b.get(y, y) for x, y in op.eq) or any(
-                b.get(x, x) == b.get(y, y) for x, y in op.neq):
-            return False, None, f"step {n}: {a}: equality precondition fails"
-        for p in op.pre:
-            if substitute(p, b) not in state:
-                return False, None, f"step {n}: {a}: precondition {substitute(p, b)} is false"
-        for p in op.neg:
-            if substitute(p, b) in state:
-                return False, None, f"step {n}: {a}: {substitute(p, b)} must be false"
-        cost += task.action_cost(op, b) if task.has_costs else 1
-        for p in op.delete:
-            state.discard(substitute(p, b))
-        for p in op.add:
-            state.add(substitute(p, b))
-    for g in task.goal:
-        if g not in state:
-            return False, None, f"goal {g} is false at the end"
-    for g in task.goal_neg:
-        if g in state:
-            return False, None, f"goal (not {g}) is true at the end"
-    return True, cost, ""
-
-
 def plan_lifted(task: Task, rules: RuleSet | None, time_limit: float | None = None,
                 commit: bool = False) -> LiftedResult:
     """Plan ``task`` without grounding (see the module's docstring); the plan is replayed."""
@@ -1415,43 +1377,6 @@ def plan_lifted(task: Task, rules: RuleSet | None, time_limit: float | None = No
 
 
 # ---------------------------------------------------------------- helpers
-
-
-def may_apply(op: Operator, statics: frozenset[str], facts: frozenset[Atom],
-              preds: frozenset[str]) -> bool:
-    """False when a static precondition rules out every instance of ``op``: a ground one
-    that fails, or a positive one over a predicate without facts (``preds`` have some), as
-    grounding finds."""
-    for p in op.pre:
-        if p[0] in statics and (p[0] not in preds or (
-                not any(is_var(t) for t in p[1:]) and p not in facts)):
-            return False
-    return not any(p[0] in statics and not any(is_var(t) for t in p[1:]) and p in facts
-                   for p in op.neg)
-
-
-def possible_operators(task: Task) -> list[Operator]:
-    """The operators some instance of which may apply, in the task's order: static
-    preconditions that can hold (:func:`may_apply`), objects of every parameter's type, and
-    fluent preconditions over predicates that hold initially or that another such operator
-    adds (reachability at the level of predicates: an unrestricted port never aims at a
-    target, so no restricted relocation applies)."""
-    statics = task.static_predicates()
-    static_facts = frozenset(a for a in task.init if a[0] in statics)
-    preds = frozenset(a[0] for a in static_facts)
-    ops = [op for op in task.operators if may_apply(op, statics, static_facts, preds)
-           and all(t is None or task.objects_of(t) for _, t in op.params)]
-    reached = {a[0] for a in task.init}
-    kept: set[str] = set()
-    grown = True
-    while grown:
-        grown = False
-        for op in ops:
-            if op.name not in kept and all(p[0] in reached for p in op.pre):
-                kept.add(op.name)
-                reached.update(p[0] for p in op.add)
-                grown = True
-    return [op for op in ops if op.name in kept]
 
 
 def _op_var(op: str, v: str) -> str:

@@ -26,7 +26,8 @@ import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from vgp.gps.lifted import LiftedPlanner, LiftedResult, OutOfTime, Undo, replay
+from vgp.gps.lifted import LiftedPlanner, LiftedResult, OutOfTime, Undo
+from vgp.gps.replay import replay
 from vgp.gps.task import Atom, Operator, Task, gc_paused
 from vgp.model.plan import Action
 from vgp.rules import ast
