@@ -52,13 +52,12 @@ from bench.brp_reference import beam, pilot  # noqa: E402
 from vgp.errors import PlanningError  # noqa: E402
 from vgp.gps.engine import plan  # noqa: E402
 from vgp.gps.ground import ground  # noqa: E402
-from vgp.gps.lifted import plan_lifted  # noqa: E402
-from vgp.gps.lifted_search import plan_lifted_anytime  # noqa: E402
 from vgp.gps.search import Status  # noqa: E402
 from vgp.model.brp import min_max_relocations, parse_caserta, read_caserta  # noqa: E402
 from vgp.model.port import PortScenario  # noqa: E402
 from vgp.rules import RulePolicy, load_rules  # noqa: E402
 from vgp.rules.ast import RuleSet  # noqa: E402
+from vgp.rules.lifted import plan_lifted, plan_lifted_anytime  # noqa: E402
 from vgp.solve import Problem, domain_file, solve, task_from_data  # noqa: E402
 
 DATA = ROOT / "benchmarks" / "caserta"

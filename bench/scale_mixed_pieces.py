@@ -18,9 +18,9 @@ import os
 import time
 
 from vgp.gps.engine import plan
-from vgp.gps.lifted import plan_lifted
 from vgp.model.mixed_pieces import generate
 from vgp.rules import RulePolicy, load_rules
+from vgp.rules.lifted import plan_lifted
 from vgp.solve import domain_file, task_from_data
 
 RULES = domain_file("mixed_pieces").with_suffix(".rules")

@@ -13,12 +13,12 @@ from vgp.cli import main
 from vgp.gps.engine import plan
 from vgp.gps.ground import ground
 from vgp.gps.grounding_size import ground_size, possible_operators, prefer_lifted
-from vgp.gps.lifted import LiftedPlanner, LiftedState, plan_lifted
 from vgp.gps.replay import replay
 from vgp.model.mixed_pieces import CellDistances, cell_name, generate
 from vgp.model.plan import Action
 from vgp.rules import RulePolicy, ast, load_rules
 from vgp.rules.ast import RuleSet
+from vgp.rules.lifted import LiftedPlanner, LiftedState, plan_lifted
 from vgp.solve import domain_file, load, task_from_data
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -279,7 +279,7 @@ def test_lifted_plans_do_not_depend_on_string_hashing() -> None:
     import subprocess
     import sys
 
-    code = ("from vgp.gps.lifted import plan_lifted\n"
+    code = ("from vgp.rules.lifted import plan_lifted\n"
             "from vgp.model.mixed_pieces import generate\n"
             "from vgp.rules import load_rules\n"
             "from vgp.solve import domain_file, task_from_data\n"
@@ -394,7 +394,7 @@ def test_static_preconditions_constrain_the_candidates_from_the_start() -> None:
 
 
 def test_a_deep_descent_is_cut_not_a_recursion_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    import vgp.gps.lifted as lifted
+    import vgp.rules.lifted.descent as lifted
 
     task = task_from_data(MIXED, generate(12, 12, 40, 4, seed=1).problem())
     monkeypatch.setattr(lifted, "MAX_DEPTH", 2)

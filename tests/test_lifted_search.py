@@ -1,4 +1,4 @@
-"""The lifted engine's anytime search (vgp.gps.lifted_search) and what it stands on: undoing
+"""The lifted engine's anytime search (vgp.rules.lifted.search) and what it stands on: undoing
 an action, the descent's alternatives, the rule file's lower bound."""
 
 from __future__ import annotations
@@ -10,13 +10,13 @@ from pathlib import Path
 
 import pytest
 
-from vgp.gps.lifted import LiftedPlanner, LiftedState, plan_lifted
-from vgp.gps.lifted_search import discrepancy_search, plan_lifted_anytime
 from vgp.gps.replay import replay
 from vgp.gps.task import Task
 from vgp.model.brp import brp_scenario, min_max_relocations, parse_caserta
 from vgp.model.port import PortScenario
 from vgp.rules import load_rules
+from vgp.rules.lifted import LiftedPlanner, LiftedState, plan_lifted
+from vgp.rules.lifted.search import discrepancy_search, plan_lifted_anytime
 from vgp.solve import domain_file, task_from_data
 
 ROOT = Path(__file__).resolve().parent.parent

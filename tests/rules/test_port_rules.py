@@ -15,12 +15,12 @@ import pytest
 
 from vgp.errors import InputError
 from vgp.gps.engine import plan
-from vgp.gps.lifted import LiftedPlanner, plan_lifted
 from vgp.gps.search import Status
 from vgp.model.brp import brp_scenario, min_max_relocations, parse_caserta
 from vgp.model.port import PortScenario, load_port
 from vgp.model.yamlio import load_yaml
 from vgp.rules import RulePolicy, load_rules
+from vgp.rules.lifted import LiftedPlanner, plan_lifted
 from vgp.solve import domain_file, load, task_from_data
 
 ROOT = Path(__file__).resolve().parent.parent.parent
@@ -218,7 +218,7 @@ def test_lower_bound_stays_at_or_below_the_optimum(name: str, best: int) -> None
     # a return may wait below a retrieval (no move), and a return or a large container
     # leaving makes room: the bound used to count 1, 2, 8, 3 and too much here, and the
     # search cut the optimum away (optima: Fast Downward, A* with LM-cut)
-    from vgp.gps.lifted_search import plan_lifted_anytime
+    from vgp.rules.lifted import plan_lifted_anytime
 
     task = load([str(PORT_CASES / f"{name}.yaml")]).task
     lp = LiftedPlanner(task, RULES)

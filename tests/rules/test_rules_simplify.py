@@ -76,8 +76,8 @@ def test_folding_keeps_the_value_on_a_task_with_empty_types(text: str) -> None:
     """A bay of small containers with free relocations: no large-at, target or
     target-stack can ever hold, and the type large has no objects (reviewed cases: an
     exists over it folded to true, a count over a folded condition raised KeyError)."""
-    from vgp.gps.lifted import LiftedPlanner
     from vgp.model.brp import brp_scenario
+    from vgp.rules.lifted import LiftedPlanner
     from vgp.rules.load import domain_signature, load_rules_text
     from vgp.solve import domain_file, task_from_data
 

@@ -95,7 +95,7 @@ def _lifted_first(task: Task, policy: Policy | None, start: float, time_limit: f
     rules = getattr(policy, "rules", None)
     if rules is None:
         return None
-    from vgp.gps.lifted import plan_lifted  # the engine's fast path only: loaded on use
+    from vgp.rules.lifted import plan_lifted  # the engine's fast path only: loaded on use
 
     got = plan_lifted(task, rules, time_limit=min(time_limit / 10, LIFTED_FIRST_S))
     if got.status != "solved" or not got.valid:

@@ -4,9 +4,8 @@ read a 200x200 board: 95 s for 100x100)."""
 
 from __future__ import annotations
 
-from vgp.gps.lifted import plan_lifted
-from vgp.gps.lifted_search import plan_lifted_anytime
 from vgp.rules.ast import RuleSet
+from vgp.rules.lifted import plan_lifted, plan_lifted_anytime
 from vgp.solve import Outcome, Problem
 
 

@@ -26,13 +26,13 @@ import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from vgp.gps.lifted import LiftedPlanner, LiftedResult, OutOfTime, Undo
 from vgp.gps.replay import replay
 from vgp.gps.task import Atom, Operator, Task, gc_paused
 from vgp.model.plan import Action
 from vgp.rules import ast
 from vgp.rules.ast import RuleSet
 from vgp.rules.evaluate import Env
+from vgp.rules.lifted.descent import LiftedPlanner, LiftedResult, OutOfTime, Undo
 
 Step = tuple[Operator, Env]
 
