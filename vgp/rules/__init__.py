@@ -9,6 +9,7 @@ language and its semantics are described in ``vgp/rules/README.md``.
 """
 
 from vgp.rules.ast import Choice, Rule, RuleSet
+from vgp.rules.decide import Fired
 from vgp.rules.load import (
     Signature,
     domain_signature,
@@ -16,7 +17,7 @@ from vgp.rules.load import (
     load_rules_text,
     rules_for_domain,
 )
-from vgp.rules.policy import Decision, Fired, RulePolicy, format_trace, load_policy
+from vgp.rules.policy import Decision, RulePolicy, format_trace, load_policy
 
 __all__ = [
     "Choice", "Decision", "Fired", "Rule", "RulePolicy", "RuleSet", "Signature",

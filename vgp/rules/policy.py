@@ -36,18 +36,11 @@ from vgp.gps.ground import GroundTask
 from vgp.gps.policy import Context, EstimatePolicy, Goal, Policy, goal_fact
 from vgp.rules import ast
 from vgp.rules.ast import Action, Choice, Rule, RuleSet
+from vgp.rules.decide import ChoiceRules, Fired, Key, decide
 from vgp.rules.evaluate import Env, Evaluator, Gen, GoalAtom, Test, Val, View, match
 
-Key = tuple[float, ...]
 CandidateIndex = dict[object, list[tuple[int, "Candidate"]]]
-Kinds = tuple[list[tuple[Rule, "Program"]], ...]  # a choice's select, reject, prefer rules
 COMPILED_KEPT = 4  # rule sets kept compiled, for as many ground tasks (goals)
-
-
-@dataclass(frozen=True)
-class Fired:
-    rule: str
-    effect: str  # e.g. "kept 1 of 5", "dropped 2", "ordered", "apply", "defer"
 
 
 @dataclass(frozen=True)
@@ -373,6 +366,58 @@ def goal_text(atom: tuple[str, ...], positive: bool) -> str:
     return inner if positive else f"(not {inner})"
 
 
+class _Candidates:
+    """The ground engine's candidates at one decision (:class:`vgp.rules.decide.Space`):
+    each rule tested one candidate at a time by its program; ``indexed`` gives a fast
+    select its index of a candidate list, where there is one."""
+
+    singles = True
+
+    def __init__(self, progs: dict[str, Program], view: View,
+                 indexed: Callable[[Program, list[Candidate]], CandidateIndex | None]) -> None:
+        self.progs = progs
+        self.view = view
+        self.indexed = indexed
+
+    def many(self, parts: list[Candidate]) -> bool:
+        return len(parts) > 1
+
+    def select(self, rule: Rule, parts: list[Candidate]) -> list[tuple[Key, Candidate]]:
+        prog, view = self.progs[rule.name], self.view
+        env0 = prog.goal_env(view)
+        if env0 is None:
+            return []
+        if rule.keys:
+            scored: list[tuple[Key, Candidate]] = []
+            running: Key | None = None  # the best key so far: worse ones are given up early
+            for c in parts:
+                k = prog.key(env0, c, view, running)
+                if k is not None:
+                    scored.append((k, c))
+                    if running is None or k < running:
+                        running = k
+            return scored
+        got = None
+        if prog.fast is not None:
+            got = prog.select_many(env0, parts, view, self.indexed(prog, parts))
+        kept = got if got is not None else [c for c in parts if prog.satisfies(env0, c, view)]
+        return [((), c) for c in kept]
+
+    def reject(self, rule: Rule, parts: list[Candidate]) -> list[Candidate]:
+        prog, view = self.progs[rule.name], self.view
+        env0 = prog.goal_env(view)
+        if env0 is None:
+            return parts
+        return [c for c in parts if not prog.satisfies(env0, c, view)]
+
+    def prefer(self, rule: Rule, parts: list[Candidate]) -> list[tuple[Key, Candidate]] | None:
+        prog, view = self.progs[rule.name], self.view
+        env0 = prog.goal_env(view)
+        if env0 is None:
+            return None
+        return [(prog.prefer_key(env0, c, view), c) for c in parts]
+
+
 class RulePolicy:
     """A :class:`~vgp.gps.policy.Policy` that applies a rule set over a fallback policy."""
 
@@ -393,9 +438,8 @@ class RulePolicy:
         self._by_choice = {c: rules.for_choice(c) for c in Choice}
         self._evaluator: Evaluator | None = None
         self._progs: dict[str, Program] = {}
-        # per choice: its (rule, program) pairs of each action, in file order
-        self._kinds: dict[Choice, Kinds] = {}
-        self._compiled: list[tuple[Evaluator, dict[str, Program], dict[Choice, Kinds]]] = []
+        self._kinds = {c: ChoiceRules.of(rules.rules, c) for c in Choice}
+        self._compiled: list[tuple[Evaluator, dict[str, Program]]] = []
         self._last_goal: Goal | None = None
         self._cand_key: tuple[object, object] | None = None
         self._cand_cache: dict[int, Candidate] = {}
@@ -494,78 +538,21 @@ class RulePolicy:
         self, choice: Choice, ctx: Context, goal: Goal | None, cands: list[Candidate],
         order: Callable[[list[Any]], list[Any]],
     ) -> list[Any]:
-        self._programs(ctx.gt)
-        selects, rejects, prefers = self._kinds[choice]
+        progs = self._programs(ctx.gt)
         view = self._view(ctx, goal)
-        fired: list[Fired] = []
-        live = cands
-        for r, prog in selects:
-            if len(live) <= 1:
-                break
-            env0 = prog.goal_env(view)
-            if env0 is None:
-                continue
-            if r.keys:
-                keys: list[Key | None] = []
-                running: Key | None = None
-                for c in live:
-                    k = prog.key(env0, c, view, running)
-                    keys.append(k)
-                    if k is not None and (running is None or k < running):
-                        running = k
-                defined = [k for k in keys if k is not None]
-                if not defined:
-                    continue
-                best = min(defined)
-                kept = [c for c, k in zip(live, keys, strict=True) if k == best]
-            else:
-                got = None
-                if prog.fast is not None:
-                    index = self._index(prog, live) if live is self._listed else None
-                    got = prog.select_many(env0, live, view, index)
-                kept = got if got is not None else [
-                    c for c in live if prog.satisfies(env0, c, view)]
-                if not kept:
-                    continue
-            fired.append(Fired(r.name, f"kept {len(kept)} of {len(live)}"))
-            live = kept
-        for r, prog in rejects:
-            if not live:
-                break
-            env0 = prog.goal_env(view)
-            if env0 is None:
-                continue
-            kept = [c for c in live if not prog.satisfies(env0, c, view)]
-            if len(kept) < len(live):
-                fired.append(Fired(r.name, f"dropped {len(live) - len(kept)}"))
-                live = kept
-        if len(live) > 1:
-            table: list[list[Key]] = [[] for _ in live]
-            for r, prog in prefers:
-                env0 = prog.goal_env(view)
-                if env0 is None:
-                    continue
-                applied = False
-                for j, c in enumerate(live):
-                    k = prog.prefer_key(env0, c, view)
-                    applied = applied or k[0] == 0
-                    table[j].append(k)
-                if applied:
-                    fired.append(Fired(r.name, "ordered"))
-            pkeys: list[tuple[Key, ...]] = [tuple(t) for t in table]
-            # The fallback's order only breaks the prefer rules' ties: when they leave none,
-            # it is not asked (nor its estimate computed).
-            if len(set(pkeys)) < len(pkeys):
-                by_item = {id(c.item): j for j, c in enumerate(live)}
-                rank = {by_item[id(x)]: n for n, x in enumerate(order([c.item for c in live]))}
-                keyed = sorted(range(len(live)), key=lambda j: (pkeys[j], rank[j]))
-            else:
-                keyed = sorted(range(len(live)), key=pkeys.__getitem__)
-            live = [live[j] for j in keyed]
-        for f in fired:
-            self.firings[f.rule] += 1
-        self._record(choice, view, len(ctx.stack), cands, live, fired)
-        return [c.item for c in live]
+        listed = self._listed
+
+        def indexed(prog: Program, live: list[Candidate]) -> CandidateIndex | None:
+            return self._index(prog, live) if live is listed else None
+
+        def tiebreak(live: list[Candidate]) -> list[Candidate]:
+            by_item = {id(c.item): c for c in live}
+            return [by_item[id(x)] for x in order([c.item for c in live])]
+
+        got = decide(_Candidates(progs, view, indexed), self._kinds[choice], cands,
+                     self.firings, tiebreak=tiebreak)
+        self._record(choice, view, len(ctx.stack), cands, got.order, got.fired)
+        return [c.item for c in got.order]
 
     # ------------------------------------------------------------ plumbing
 
@@ -581,18 +568,13 @@ class RulePolicy:
         found = next((c for c in self._compiled if c[0].rebind(gt)), None)
         if found is None:
             ev = Evaluator(gt, self.rules.var_types)
-            progs = {r.name: Program(r, ev) for r in self.rules.rules}
-            kinds = {c: tuple([(r, progs[r.name]) for r in self._by_choice[c]
-                               if r.action is a]
-                              for a in (Action.SELECT, Action.REJECT, Action.PREFER))
-                     for c in Choice}
-            found = (ev, progs, kinds)
+            found = (ev, {r.name: Program(r, ev) for r in self.rules.rules})
             if len(self._compiled) >= COMPILED_KEPT:
                 self._compiled.pop(0)[0].close()
         else:
             self._compiled.remove(found)
         self._compiled.append(found)
-        self._evaluator, self._progs, self._kinds = found
+        self._evaluator, self._progs = found
         return self._progs
 
     def _view(self, ctx: Context, goal: Goal | None) -> View:
@@ -685,4 +667,4 @@ def load_policy(rules_path: str | Path, domain_path: str | Path, trace: bool = F
     return RulePolicy(load_rules(rules_path, domain_path), trace=trace)
 
 
-__all__ = ["Candidate", "Decision", "Fired", "RulePolicy", "ast", "format_trace", "load_policy"]
+__all__ = ["Candidate", "Decision", "RulePolicy", "ast", "format_trace", "load_policy"]
