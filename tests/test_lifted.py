@@ -19,6 +19,7 @@ from vgp.model.plan import Action
 from vgp.rules import RulePolicy, ast, load_rules
 from vgp.rules.ast import RuleSet
 from vgp.rules.lifted import LiftedPlanner, LiftedState, plan_lifted
+from vgp.rules.lifted.nearest import Minimiser
 from vgp.solve import domain_file, load, task_from_data
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -57,7 +58,7 @@ def test_nearest_first_agrees_with_a_full_scan(rules: RuleSet) -> None:
     task = task_from_data(MIXED, generate(12, 12, 50, 6, seed=7).problem())
     fast = LiftedPlanner(task, rules)
     slow = LiftedPlanner(task, rules)
-    slow.nearest = None  # every argmin by scanning its solutions
+    slow.spaces.minimiser.nearest = None  # every argmin by scanning its solutions
     a, b = fast.solve(), slow.solve()
     assert a.valid and b.valid
     assert "nearest-scans" in a.decisions and "nearest-scans" not in b.decisions
@@ -252,20 +253,22 @@ def test_every_nearest_search_agrees_with_brute_force(rules: RuleSet) -> None:
     """Probing outward, scanning a small pool and walking a spatial index all find what
     evaluating the formula for every object finds: the same least value, the same ties."""
 
-    class Checked(LiftedPlanner):
+    class Checked(Minimiser):
         calls = 0
 
         def _nearest_min(self, f, e, expr, fname, x, y, self_value, view):  # type: ignore[no-untyped-def]
             got = super()._nearest_min(f, e, expr, fname, x, y, self_value, view)
-            typed = sorted(self._objects(self.var_types.get(y)))
+            typed = sorted(self.fs.objects(self.fs.var_types.get(y)))
             brute = self._nearest_of(e, fname, x, y, self_value,
-                                     [o for o in typed if self._holds(f, {**e, y: o}, view)])
+                                     [o for o in typed if self.fs.holds(f, {**e, y: o}, view)])
             assert (got and (got[0], got[1])) == (brute and (brute[0], brute[1]))
             Checked.calls += 1
             return got
 
     task = task_from_data(MIXED, generate(36, 36, 330, 3, seed=3).problem())
-    res = Checked(task, rules).solve()
+    checked = LiftedPlanner(task, rules)
+    checked.spaces.minimiser = Checked(checked.fs, task.functions)
+    res = checked.solve()
     assert res.valid and Checked.calls > 500
     for path in ("nearest-probes", "nearest-scans", "nearest-indexed", "spatial-indexes"):
         assert res.decisions.get(path, 0) > 0, path
@@ -310,13 +313,14 @@ def _nearest_vs_brute(planner: LiftedPlanner, facts: list[tuple[str, ...]], atom
 
     for a in facts:
         planner.state.add(a)
-    f = planner._conj((atom,))  # type: ignore[arg-type]
+    f = planner.fs.conj((atom,))  # type: ignore[arg-type]
     view = View(planner.state, None, (), facts=planner.state)  # type: ignore[arg-type]
     expr = ast.Func("dist", ("?x", "?y"), frozenset({"?x", "?y"}))
-    got = planner._nearest_min(f, e, expr, "dist", "c-0-0", "?y", None, view)
-    typed = sorted(planner._objects("cell"))
-    brute = planner._nearest_of(e, "dist", "c-0-0", "?y", None,
-                                [o for o in typed if planner._holds(f, {**e, "?y": o}, view)])
+    minimiser = planner.spaces.minimiser
+    got = minimiser._nearest_min(f, e, expr, "dist", "c-0-0", "?y", None, view)
+    typed = sorted(planner.fs.objects("cell"))
+    brute = minimiser._nearest_of(e, "dist", "c-0-0", "?y", None,
+                                  [o for o in typed if planner.fs.holds(f, {**e, "?y": o}, view)])
     return got, brute
 
 
@@ -348,17 +352,17 @@ def test_ties_over_several_origins_come_by_name(rules: RuleSet) -> None:
     for nearest in (True, False):
         p = LiftedPlanner(task, rules)
         if not nearest:
-            p.nearest = None  # the full scan
+            p.spaces.minimiser.nearest = None  # the full scan
         p.var_types.update({"?a": "cell", "?b": "cell"})
         for a in list(p.state.by_pred.get("arm-at", {})):
             p.state.remove(("arm-at", *a))
         for a in [("arm-at", "c-5-5"), ("arm-at", "c-0-0"), ("mark", "c-5-6"),
                   ("mark", "c-0-1")]:
             p.state.add(a)
-        f = p._conj((ast.Atom("arm-at", ("?a",), False, frozenset({"?a"})),
+        f = p.fs.conj((ast.Atom("arm-at", ("?a",), False, frozenset({"?a"})),
                      ast.Atom("mark", ("?b",), False, frozenset({"?b"}))))
         expr = ast.Func("dist", ("?a", "?b"), frozenset({"?a", "?b"}))
-        got = p._min_over(f, {}, expr, View(p.state, None, (), facts=p.state))  # type: ignore[arg-type]
+        got = p.spaces.minimiser.least(f, {}, expr, View(p.state, None, (), facts=p.state))  # type: ignore[arg-type]
         assert got is not None
         out.append((got[0], [e for e, _ in got[1]]))
     assert out[0] == out[1] and out[0][1][0]["?a"] == "c-0-0"

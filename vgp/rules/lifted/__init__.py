@@ -4,7 +4,8 @@
 :func:`plan_lifted_anytime` improves on it by branch and bound over the rules' choices
 (:mod:`vgp.rules.lifted.search`); both replay their plans on the task."""
 
-from vgp.rules.lifted.descent import LiftedPlanner, LiftedResult, LiftedState, plan_lifted
+from vgp.rules.lifted.descent import LiftedPlanner, LiftedResult, plan_lifted
 from vgp.rules.lifted.search import plan_lifted_anytime
+from vgp.rules.lifted.state import LiftedState
 
 __all__ = ["LiftedPlanner", "LiftedResult", "LiftedState", "plan_lifted", "plan_lifted_anytime"]

@@ -32,7 +32,8 @@ from vgp.model.plan import Action
 from vgp.rules import ast
 from vgp.rules.ast import RuleSet
 from vgp.rules.evaluate import Env
-from vgp.rules.lifted.descent import LiftedPlanner, LiftedResult, OutOfTime, Undo
+from vgp.rules.lifted.descent import LiftedPlanner, LiftedResult, Undo
+from vgp.rules.lifted.formulas import OutOfTime
 
 Step = tuple[Operator, Env]
 
