@@ -12,7 +12,7 @@ Each instance (benchmarks/caserta, read as vgp import-brp does) is planned by:
 - ``lifted``: the same rules played by the lifted engine (no grounding; its first plan is
   the ground engine's first plan, min-max);
 - ``lifted-anytime``: ``lifted`` then branch and bound over the rules' choices
-  (``vgp.gps.lifted_search``: limited discrepancy, cut by the rule file's lower bound),
+  (``vgp.rules.lifted.search``: limited discrepancy, cut by the rule file's lower bound),
   ``--anytime-limit`` seconds in all (``--lifted-nodes N``: N expansions instead, so that
   the result does not depend on the machine);
 - ``norules``: the gps engine without rules (its default gbfs);

@@ -15,8 +15,9 @@ A rule has fired at a decision where it applied (for a select: and was not skipp
 
 An engine plugs in a :class:`Space`: how a rule is tested against its *parts*. A part is one
 candidate where the space is ``singles`` (the ground engine's lists of goals, operators,
-actions), else a set of candidates (the lifted engine's spaces of operator instances),
-which only a search could count. So the two differ where counting would be needed:
+actions), else a set of candidates (the lifted engine's groups of operator instances or
+pending goals), which only a search could count. So the two differ where counting would be
+needed:
 
 - singles: the survivors are ordered whole; every prefer is evaluated on every survivor
   and fires where it applies to one; ties go to the ``tiebreak`` order (the fallback's);

@@ -23,6 +23,9 @@ A rule has *fired* at a decision when it applied to at least one candidate (for 
 was not skipped; a choice with a single candidate is left to rejects, as selects and prefers
 cannot change it). Plans stay sound whatever the rules say: rules only filter and order the
 engine's candidates, and the search still checks every step.
+
+The procedure is :func:`vgp.rules.decide.decide`, which the lifted planner shares; here
+each rule is compiled for the ground task and tested one candidate at a time.
 """
 
 from __future__ import annotations
