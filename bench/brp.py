@@ -12,7 +12,7 @@ Each instance (benchmarks/caserta, read as vgp import-brp does) is planned by:
 - ``lifted``: the same rules played by the lifted engine (no grounding; its first plan is
   the ground engine's first plan, min-max);
 - ``lifted-anytime``: ``lifted`` then branch and bound over the rules' choices
-  (``vgp.gps.lifted_search``: limited discrepancy, cut by the rule file's lower bound),
+  (``vgp.rules.lifted.search``: limited discrepancy, cut by the rule file's lower bound),
   ``--anytime-limit`` seconds in all (``--lifted-nodes N``: N expansions instead, so that
   the result does not depend on the machine);
 - ``norules``: the gps engine without rules (its default gbfs);
@@ -52,14 +52,13 @@ from bench.brp_reference import beam, pilot  # noqa: E402
 from vgp.errors import PlanningError  # noqa: E402
 from vgp.gps.engine import plan as search  # noqa: E402
 from vgp.gps.ground import ground  # noqa: E402
-from vgp.gps.lifted import plan_lifted  # noqa: E402
-from vgp.gps.lifted_search import plan_lifted_anytime  # noqa: E402
 from vgp.gps.status import Status  # noqa: E402
 from vgp.model.brp import min_max_relocations, parse_caserta, read_caserta  # noqa: E402
 from vgp.model.port import PortScenario  # noqa: E402
 from vgp.planning import PlanOptions, Problem, domain_file, plan, task_from_data  # noqa: E402
 from vgp.rules import RulePolicy, load_rules  # noqa: E402
 from vgp.rules.ast import RuleSet  # noqa: E402
+from vgp.rules.lifted import plan_lifted, plan_lifted_anytime  # noqa: E402
 
 DATA = ROOT / "benchmarks" / "caserta"
 RULES = ROOT / "domains" / "port.rules"

@@ -7,12 +7,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from vgp.gps.lifted import LiftedResult, plan_lifted
-from vgp.gps.lifted_search import plan_lifted_anytime
 from vgp.model.plan import Action
 from vgp.planning.inputs import Problem
 from vgp.planning.outcome import Outcome, Status
 from vgp.rules.ast import RuleSet
+from vgp.rules.lifted import LiftedResult, plan_lifted, plan_lifted_anytime
 
 
 def descend(problem: Problem, rules: RuleSet | None, time_limit: float | None) -> Outcome:

@@ -32,7 +32,7 @@ from vgp.errors import PlanningError
 from vgp.gps.engine import improve_plan
 from vgp.gps.engine import plan as search
 from vgp.gps.ground import GroundTask
-from vgp.gps.lifted_solve import prefer_lifted
+from vgp.gps.grounding_size import prefer_lifted
 from vgp.gps.search import SearchResult
 from vgp.gps.task import gc_paused
 from vgp.planning import lifted

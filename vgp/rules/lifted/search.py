@@ -26,12 +26,14 @@ import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
-from vgp.gps.lifted import LiftedPlanner, LiftedResult, OutOfTime, Undo, replay
+from vgp.gps.replay import replay
 from vgp.gps.task import Atom, Operator, Task, gc_paused
 from vgp.model.plan import Action
 from vgp.rules import ast
 from vgp.rules.ast import RuleSet
 from vgp.rules.evaluate import Env
+from vgp.rules.lifted.descent import LiftedPlanner, LiftedResult, Undo
+from vgp.rules.lifted.formulas import OutOfTime
 
 Step = tuple[Operator, Env]
 
