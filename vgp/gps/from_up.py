@@ -1,15 +1,20 @@
 """Translate a unified-planning problem into the engine's :class:`~vgp.gps.task.Task`.
 
-Only what the engine supports is accepted; anything else raises :class:`PlanningError` naming
-the construct, so ``supported_kind`` and this module stay honest together.
+Only what the engine supports is accepted; anything else raises :class:`UnsupportedProblem`
+naming the construct, so ``supported_kind`` and this module stay honest together.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 from vgp.errors import PlanningError
 from vgp.gps.task import Atom, Operator, Pattern, Task
+
+
+class UnsupportedProblem(PlanningError):
+    """The problem uses a construct the engine does not plan with."""
 
 
 def _term(node: Any) -> str:
@@ -17,19 +22,19 @@ def _term(node: Any) -> str:
         return "?" + str(node.parameter().name)
     if node.is_object_exp():
         return str(node.object().name)
-    raise PlanningError(f"unsupported term {node}")
+    raise UnsupportedProblem(f"unsupported term {node}")
 
 
 def _pattern(node: Any) -> Pattern:
     if not node.is_fluent_exp():
-        raise PlanningError(f"unsupported expression {node}")
+        raise UnsupportedProblem(f"unsupported expression {node}")
     return (node.fluent().name, *(_term(a) for a in node.args))
 
 
 def _atom(node: Any) -> Atom:
     pat = _pattern(node)
     if any(t.startswith("?") for t in pat[1:]):
-        raise PlanningError(f"unexpected variable in {node}")
+        raise UnsupportedProblem(f"unexpected variable in {node}")
     return pat
 
 
@@ -56,7 +61,7 @@ def _operator(action: Any, cost_expr: Any, default_cost: int) -> Operator:
             elif inner.is_fluent_exp() and inner.fluent().type.is_bool_type():
                 (pre if positive else neg).append(_pattern(inner))
             else:
-                raise PlanningError(f"action {action.name}: unsupported precondition {c}")
+                raise UnsupportedProblem(f"action {action.name}: unsupported precondition {c}")
     add: list[Pattern] = []
     delete: list[Pattern] = []
     for eff in action.effects:
@@ -64,22 +69,22 @@ def _operator(action: Any, cost_expr: Any, default_cost: int) -> Operator:
             cost_expr = eff.value
             continue
         if eff.is_conditional() or not eff.is_assignment():
-            raise PlanningError(f"action {action.name}: unsupported effect {eff}")
+            raise UnsupportedProblem(f"action {action.name}: unsupported effect {eff}")
         if eff.value.is_true():
             add.append(_pattern(eff.fluent))
         elif eff.value.is_false():
             delete.append(_pattern(eff.fluent))
         else:
-            raise PlanningError(f"action {action.name}: unsupported effect {eff}")
+            raise UnsupportedProblem(f"action {action.name}: unsupported effect {eff}")
     cost: int | Pattern
     if cost_expr is None:
         cost = default_cost
     elif cost_expr.is_int_constant() or cost_expr.is_real_constant():
-        cost = round(float(cost_expr.constant_value()))
+        cost = _integral_cost(float(cost_expr.constant_value()), f"action {action.name}")
     elif cost_expr.is_fluent_exp():
         cost = _pattern(cost_expr)
     else:
-        raise PlanningError(f"action {action.name}: unsupported cost expression {cost_expr}")
+        raise UnsupportedProblem(f"action {action.name}: unsupported cost expression {cost_expr}")
     params = tuple(
         ("?" + p.name, p.type.name if p.type.is_user_type() else None) for p in action.parameters
     )
@@ -87,6 +92,31 @@ def _operator(action: Any, cost_expr: Any, default_cost: int) -> Operator:
         action.name, params, tuple(pre), tuple(neg), tuple(eq), tuple(neq),
         tuple(add), tuple(delete), cost,
     )
+
+
+def _integral_cost(value: float, what: str) -> int:
+    """The engine adds costs as integers: a fractional one is refused, not rounded (a PDDL
+    ``number`` is real-typed, so integral values of a real type are taken)."""
+    if not value.is_integer():
+        raise UnsupportedProblem(f"{what}: action cost {value} is not an integer")
+    return int(value)
+
+
+def _initial_values(problem: Any) -> Iterator[tuple[Any, Any]]:
+    """Every initial value, the fluents' defaults included (a fluent true by default is true
+    wherever the problem does not say otherwise). Not ``problem.initial_values``: that grounds
+    every fluent, and PDDL's predicates all default to false, which is what absence means here
+    anyway (and it writes the defaults into the problem's explicit values)."""
+    from unified_planning.model.fluent import get_all_fluent_exp
+
+    explicit = problem.explicit_initial_values
+    yield from explicit.items()
+    for fluent, default in problem.fluents_defaults.items():
+        if default.is_false():
+            continue
+        for f_exp in get_all_fluent_exp(problem, fluent):
+            if f_exp not in explicit:
+                yield f_exp, default
 
 
 def task_from_up(problem: Any) -> Task:
@@ -100,7 +130,7 @@ def task_from_up(problem: Any) -> Task:
             has_costs = True
             costs = {a.name: metric.get_action_cost(a) for a in problem.actions}
         elif not isinstance(metric, MinimizeSequentialPlanLength):
-            raise PlanningError(f"unsupported quality metric {metric}")
+            raise UnsupportedProblem(f"unsupported quality metric {metric}")
     # A domain read without its problem keeps (increase (total-cost) x) as an effect.
     has_costs = has_costs or any(
         e.is_increase() and e.fluent.fluent().name == "total-cost"
@@ -109,7 +139,8 @@ def task_from_up(problem: Any) -> Task:
     operators = []
     for action in problem.actions:
         if type(action).__name__ != "InstantaneousAction":
-            raise PlanningError(f"action {action.name}: only instantaneous actions are supported")
+            raise UnsupportedProblem(
+                f"action {action.name}: only instantaneous actions are supported")
         metric_cost = costs.get(action.name)
         operators.append(_operator(action, metric_cost, 0 if has_costs else 1))
     type_parents: dict[str, str | None] = {}
@@ -120,7 +151,7 @@ def task_from_up(problem: Any) -> Task:
     }
     init: set[Atom] = set()
     functions: dict[tuple[str, tuple[str, ...]], float] = {}
-    for fl, value in problem.explicit_initial_values.items():
+    for fl, value in _initial_values(problem):
         if fl.fluent().type.is_bool_type():
             if value.is_true():
                 init.add(_atom(fl))
@@ -128,7 +159,11 @@ def task_from_up(problem: Any) -> Task:
             a = _atom(fl)
             functions[(a[0], a[1:])] = float(value.constant_value())
         else:
-            raise PlanningError(f"unsupported initial value {fl} = {value}")
+            raise UnsupportedProblem(f"unsupported initial value {fl} = {value}")
+    cost_functions = {op.cost[0] for op in operators if not isinstance(op.cost, int)}
+    for (fname, args), value in functions.items():
+        if fname in cost_functions:
+            _integral_cost(value, f"{fname}{args}")
     goal: list[Atom] = []
     goal_neg: list[Atom] = []
     for g in problem.goals:
@@ -138,7 +173,7 @@ def task_from_up(problem: Any) -> Task:
             elif c.is_fluent_exp():
                 goal.append(_atom(c))
             else:
-                raise PlanningError(f"unsupported goal {c}")
+                raise UnsupportedProblem(f"unsupported goal {c}")
     return Task(
         problem.name or "problem", "domain", tuple(operators), objects, type_parents,
         frozenset(init), tuple(goal), tuple(goal_neg), functions, has_costs,
