@@ -1,11 +1,27 @@
-"""vgp as a unified-planning engine: OneshotPlanner(name="vgp") after importing vgp."""
+"""vgp as a unified-planning engine: OneshotPlanner and AnytimePlanner(name="vgp") after
+importing vgp; fluents' default values honoured (beside Fast Downward, every plan checked by
+unified-planning's validator); one status vocabulary; parameters checked when it is made."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
+from itertools import pairwise
+from pathlib import Path
+from typing import Any
 
-from tests.conftest import ROOT
+import pytest
+from unified_planning.engines import AnytimeGuarantee
+from unified_planning.engines import PlanGenerationResultStatus as ST
+
+from tests.conftest import ROOT, write
+from vgp.errors import InputError
+from vgp.pddl import quiet_up
+from vgp.solve import Outcome
+
+S = quiet_up()
+MIXED = ROOT / "domains/mixed_pieces.pddl"
+MIXED_RULES = ROOT / "domains/mixed_pieces.rules"
 
 SCRIPT = f"""
 import vgp
@@ -20,16 +36,16 @@ with S.OneshotPlanner(name="vgp") as planner:
 print(res.status.name, len(res.plan.actions))
 with S.PlanValidator(name="sequential_plan_validator") as v:
     print(v.validate(p, res.plan).status.name)
+with S.AnytimePlanner(name="vgp") as planner:
+    print(planner.name)
 """
 
 
-def test_oneshot_planner_by_name_after_import() -> None:
+def test_planners_by_name_after_import() -> None:
     # A fresh interpreter: registration must not depend on import order in this process.
     out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True,
                          timeout=120, check=True).stdout.split()
-    assert out == ["SOLVED_SATISFICING", "21", "VALID"] or (
-        out[0] == "SOLVED_SATISFICING" and out[-1] == "VALID"
-    )
+    assert out[0] == "SOLVED_SATISFICING" and out[2:] == ["VALID", "vgp"]
 
 
 def test_import_vgp_stays_light() -> None:
@@ -48,3 +64,231 @@ def test_supported_kind_is_honest() -> None:
     kind.set_problem_class("ACTION_BASED")
     kind.set_effects_kind("CONDITIONAL_EFFECTS")
     assert not VgpEngine.supports(kind)
+
+
+# --- helpers ---------------------------------------------------------------------------------
+
+def solve(problem: Any, name: str = "vgp", **params: Any) -> Any:
+    with S.OneshotPlanner(name=name, params=params) as planner:
+        return planner.solve(problem, timeout=60)
+
+
+def check(problem: Any, plan: Any) -> tuple[str, list[int]]:
+    """Unified-planning's verdict and metric values."""
+    with S.PlanValidator(name="sequential_plan_validator") as validator:
+        res = validator.validate(problem, plan)
+    return res.status.name, [int(v.constant_value()) if hasattr(v, "constant_value") else int(v)
+                             for v in (res.metric_evaluations or {}).values()]
+
+
+def side_by_side(problem: Any) -> tuple[Any, Any]:
+    """vgp's result and Fast Downward's; each plan must pass the validator."""
+    ours, fd = solve(problem), solve(problem, "fast-downward")
+    for res in (ours, fd):
+        if res.plan is not None:
+            assert check(problem, res.plan)[0] == "VALID", res
+    return ours, fd
+
+
+def toggle(f_default: bool, needs_f: bool) -> Any:
+    """One action that needs ``f`` (or ``not f``) and achieves the goal ``g``; ``f`` is given
+    only as a default value."""
+    f, g = S.Fluent("f", S.BoolType()), S.Fluent("g", S.BoolType())
+    a = S.InstantaneousAction("a")
+    a.add_precondition(f if needs_f else S.Not(f))
+    a.add_effect(g, True)
+    p = S.Problem("toggle")
+    p.add_fluent(f, default_initial_value=f_default)
+    p.add_fluent(g, default_initial_value=False)
+    p.add_action(a)
+    p.add_goal(g)
+    return p
+
+
+def costed(cost_default: Any, f_default: bool = True, explicit_false: tuple[str, ...] = ()
+           ) -> Any:
+    """``a(?x)`` needs ``f(?x)``, achieves ``g(?x)`` and costs ``c(?x)``, a static function
+    given only its default; the goal is ``g(o1)``."""
+    t = S.UserType("T")
+    f, g = S.Fluent("f", S.BoolType(), x=t), S.Fluent("g", S.BoolType(), x=t)
+    c = S.Fluent("c", S.RealType() if isinstance(cost_default, float) else S.IntType(), x=t)
+    a = S.InstantaneousAction("a", x=t)
+    x = a.parameter("x")
+    a.add_precondition(f(x))
+    a.add_effect(g(x), True)
+    p = S.Problem("costed")
+    p.add_fluent(f, default_initial_value=f_default)
+    p.add_fluent(g, default_initial_value=False)
+    p.add_fluent(c, default_initial_value=cost_default)
+    objs = [S.Object(n, t) for n in ("o1", "o2")]
+    p.add_objects(objs)
+    for o in objs:
+        if o.name in explicit_false:
+            p.set_initial_value(f(o), False)
+    p.add_action(a)
+    p.add_goal(g(objs[0]))
+    p.add_quality_metric(S.MinimizeActionCosts({a: c(x)}))
+    return p
+
+
+# --- default initial values ------------------------------------------------------------------
+
+def test_true_by_default_blocks_an_action_that_needs_it_false() -> None:
+    ours, fd = side_by_side(toggle(f_default=True, needs_f=False))
+    assert ours.status is ST.UNSOLVABLE_PROVEN and ours.plan is None
+    assert fd.status is ST.UNSOLVABLE_PROVEN
+
+
+def test_true_by_default_enables_an_action_that_needs_it() -> None:
+    p = toggle(f_default=True, needs_f=True)
+    ours, fd = side_by_side(p)
+    assert ours.status is ST.SOLVED_SATISFICING and fd.status is ST.SOLVED_SATISFICING
+    assert [str(a) for a in ours.plan.actions] == ["a"]
+
+
+def test_static_cost_given_only_as_a_default() -> None:
+    p = costed(3)
+    ours, fd = side_by_side(p)
+    assert ours.status is ST.SOLVED_SATISFICING and fd.status is ST.SOLVED_SATISFICING
+    assert check(p, ours.plan) == ("VALID", [3]) and ours.metrics["cost"] == "3"
+
+
+def test_an_explicit_value_overrides_the_default() -> None:
+    ours, fd = side_by_side(costed(3, explicit_false=("o1",)))
+    assert ours.status is ST.UNSOLVABLE_PROVEN and fd.status is ST.UNSOLVABLE_PROVEN
+
+
+def test_real_typed_costs_are_taken_when_integral_refused_when_not() -> None:
+    p = costed(2.0)
+    assert "REAL_NUMBERS_IN_ACTIONS_COST" in p.kind.features
+    ours = solve(p)
+    assert ours.status is ST.SOLVED_SATISFICING and check(p, ours.plan) == ("VALID", [2])
+    refused = solve(costed(1.5))
+    assert refused.status is ST.UNSUPPORTED_PROBLEM
+    assert "not an integer" in refused.log_messages[0].message
+
+
+# --- statuses --------------------------------------------------------------------------------
+
+def test_each_status_has_its_own_up_status() -> None:
+    from vgp.up_engine import up_status
+
+    table = {s: up_status(s) for s in ("solved", "unsolvable", "gave-up", "timeout", "error")}
+    assert table == {
+        "solved": ST.SOLVED_SATISFICING, "unsolvable": ST.UNSOLVABLE_PROVEN,
+        "gave-up": ST.UNSOLVABLE_INCOMPLETELY, "timeout": ST.TIMEOUT,
+        "error": ST.INTERNAL_ERROR,
+    }
+
+
+def test_an_unsupported_kind_is_refused_not_planned() -> None:
+    from unified_planning.test.examples import get_example_problems
+
+    p = get_example_problems()["basic_conditional"].problem
+    with pytest.warns(UserWarning, match="cannot establish whether vgp can solve"):
+        res = solve(p)  # by name, unified-planning only warns: the engine refuses
+    assert res.status is ST.UNSUPPORTED_PROBLEM and res.plan is None
+
+
+def test_no_plan_is_returned_that_the_validator_did_not_pass(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import vgp.up_engine as engine
+
+    p = toggle(f_default=True, needs_f=True)
+    bad = Outcome("solved", "gps", [], 0, False, 0.0, 0,
+                  message="invalid plan: the goals do not hold after the last step")
+    monkeypatch.setattr(engine, "_plan", lambda problem, options: bad)
+    res = solve(p)
+    assert res.status is ST.INTERNAL_ERROR and res.plan is None
+    assert "goals do not hold" in res.log_messages[0].message
+
+
+# --- parameters ------------------------------------------------------------------------------
+
+def test_unknown_parameters_are_refused_naming_the_known_ones() -> None:
+    with pytest.raises(InputError, match=r"unknown parameter 'heuristic'.*known: anytime, "
+                                         r"anytime_budget, rules, seed, strategy"):
+        S.OneshotPlanner(name="vgp", params={"heuristic": "hff"})
+    with pytest.raises(InputError, match="unknown strategy 'bfs'"):
+        S.OneshotPlanner(name="vgp", params={"strategy": "bfs"})
+    with pytest.raises(InputError, match="anytime_budget must be an integer of at least 1"):
+        S.AnytimePlanner(name="vgp", params={"anytime_budget": 0})
+    with pytest.raises(InputError, match="no such file"):
+        S.OneshotPlanner(name="vgp", params={"rules": "/nonexistent.rules"})
+
+
+def test_parameters_reach_the_planning_path_strings_too(monkeypatch: pytest.MonkeyPatch
+                                                         ) -> None:
+    import vgp.up_engine as engine
+
+    seen: list[Any] = []
+    real = engine._plan
+
+    def spy(problem: Any, options: Any) -> Outcome:
+        seen.append(options)
+        return real(problem, options)
+
+    monkeypatch.setattr(engine, "_plan", spy)
+    p = toggle(f_default=True, needs_f=True)
+    res = solve(p, strategy="dfs", anytime="true", anytime_budget="50", seed="3")
+    assert res.status is ST.SOLVED_SATISFICING and res.metrics["strategy"] == "dfs"
+    (options,) = seen
+    assert (options.strategy, options.anytime, options.anytime_budget, options.seed) == (
+        "dfs", True, 50, 3)
+
+
+def board(tmp_path: Path, rows: int = 4, blocks: int = 4, letters: int = 2, seed: int = 1
+          ) -> Any:
+    """A mixed-pieces board read by unified-planning, as a user would have it."""
+    from vgp.model.mixed_pieces import generate
+    from vgp.pddl import parse_problem
+
+    pfile = write(tmp_path / "board.pddl", generate(rows, rows, blocks, letters, seed)
+                  .problem().to_pddl())
+    return parse_problem(MIXED, pfile)
+
+
+def test_rules_steer_the_engine(tmp_path: Path) -> None:
+    p = board(tmp_path)
+    res = solve(p, rules=str(MIXED_RULES))
+    assert res.status is ST.SOLVED_SATISFICING and check(p, res.plan)[0] == "VALID"
+    assert res.metrics["strategy"] == "dfs" and int(res.metrics["rule_firings"]) > 0
+
+
+def test_rules_for_another_domain_are_said_to_be_wrong(tmp_path: Path) -> None:
+    rules = write(tmp_path / "other.rules",
+                  "(define (control-rules mixed_pieces)\n"
+                  "  (:rule r :choice operator :candidate no-such-op :select true))\n")
+    with pytest.raises(InputError, match=r"other\.rules:2"):
+        solve(toggle(f_default=True, needs_f=True), rules=str(rules))
+
+
+def test_oneshot_anytime_is_never_above_the_plain_plan(tmp_path: Path) -> None:
+    p = board(tmp_path)
+    plain = solve(p, rules=str(MIXED_RULES))
+    better = solve(p, rules=str(MIXED_RULES), anytime_budget=2000)
+    assert check(p, better.plan)[0] == "VALID"
+    assert int(better.metrics["cost"]) <= int(plain.metrics["cost"])
+
+
+# --- anytime ---------------------------------------------------------------------------------
+
+def test_anytime_planner_yields_strictly_cheaper_valid_plans(tmp_path: Path) -> None:
+    p = board(tmp_path)
+    with S.AnytimePlanner(name="vgp", params={"rules": str(MIXED_RULES),
+                                                "anytime_budget": 4000}) as planner:
+        assert planner.ensures(AnytimeGuarantee.INCREASING_QUALITY)
+        results = list(planner.get_solutions(p))  # the budget ends it, not a clock
+    costs = []
+    for res in results:
+        assert res.status is ST.SOLVED_SATISFICING
+        verdict, metric = check(p, res.plan)
+        assert verdict == "VALID" and [int(res.metrics["cost"])] == metric
+        costs.extend(metric)
+    assert len(costs) >= 2 and all(a > b for a, b in pairwise(costs))
+
+
+def test_anytime_planner_without_a_plan_says_why() -> None:
+    with S.AnytimePlanner(name="vgp") as planner:
+        results = list(planner.get_solutions(toggle(f_default=True, needs_f=False)))
+    assert [r.status for r in results] == [ST.UNSOLVABLE_PROVEN]
