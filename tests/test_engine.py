@@ -14,7 +14,7 @@ from vgp.gps.from_up import task_from_up
 from vgp.gps.ground import GroundTask
 from vgp.model.mixed_pieces import generate
 from vgp.pddl import parse_problem
-from vgp.solve import task_from_data
+from vgp.planning import task_from_data
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -77,7 +77,7 @@ def test_limits_give_up_apart_from_unsolvable() -> None:
     sc = generate(4, 4, 8, 3, seed=3)
     task = task_from_data(ROOT / "domains/mixed_pieces.pddl", sc.problem())
     res = plan(task, node_limit=2, improve=False)
-    assert res.status is Status.LIMIT
+    assert res.status is Status.TIMEOUT
 
 
 def test_goal_loops_are_cut(tmp_path: Path) -> None:

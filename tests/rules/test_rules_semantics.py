@@ -13,7 +13,7 @@ from vgp.gps.engine import plan
 from vgp.gps.from_up import task_from_up
 from vgp.gps.ground import GroundTask
 from vgp.gps.policy import Context
-from vgp.gps.search import Status
+from vgp.gps.status import Status
 from vgp.gps.task import Task
 from vgp.pddl import parse_problem
 from vgp.rules import Choice, RulePolicy, evaluate, format_trace, load_rules
@@ -402,9 +402,9 @@ def test_empty_conjunction_and_disjunction(joins: str, monkeypatch: pytest.Monke
     (the lifted planner's conjunction of no constraints)."""
     from vgp.gps import ground
     from vgp.model.mixed_pieces import generate
+    from vgp.planning import task_from_data
     from vgp.rules.ast import And, Or
     from vgp.rules.evaluate import Evaluator, View
-    from vgp.solve import task_from_data
 
     monkeypatch.setattr(evaluate, "SOURCE_JOINS", joins == "source")
     gt = ground(task_from_data(MIXED, generate(2, 2, 2, 2, 0).problem()))
