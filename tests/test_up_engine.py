@@ -17,7 +17,7 @@ from unified_planning.engines import PlanGenerationResultStatus as ST
 from tests.conftest import ROOT, write
 from vgp.errors import InputError
 from vgp.pddl import quiet_up
-from vgp.solve import Outcome
+from vgp.planning import Outcome, Status
 
 S = quiet_up()
 MIXED = ROOT / "domains/mixed_pieces.pddl"
@@ -173,12 +173,17 @@ def test_real_typed_costs_are_taken_when_integral_refused_when_not() -> None:
 def test_each_status_has_its_own_up_status() -> None:
     from vgp.up_engine import up_status
 
-    table = {s: up_status(s) for s in ("solved", "unsolvable", "gave-up", "timeout", "error")}
-    assert table == {
-        "solved": ST.SOLVED_SATISFICING, "unsolvable": ST.UNSOLVABLE_PROVEN,
-        "gave-up": ST.UNSOLVABLE_INCOMPLETELY, "timeout": ST.TIMEOUT,
-        "error": ST.INTERNAL_ERROR,
+    assert {s: up_status(s) for s in Status} == {
+        Status.SOLVED: ST.SOLVED_SATISFICING, Status.UNSOLVABLE: ST.UNSOLVABLE_PROVEN,
+        Status.GAVE_UP: ST.UNSOLVABLE_INCOMPLETELY, Status.TIMEOUT: ST.TIMEOUT,
+        Status.ERROR: ST.INTERNAL_ERROR,
     }
+
+
+def test_an_incomplete_search_that_ends_without_a_plan_proves_nothing() -> None:
+    # The lifted descent is incomplete: where it finds no action, it gives up.
+    res = solve(toggle(f_default=True, needs_f=False), strategy="lifted")
+    assert res.status is ST.UNSOLVABLE_INCOMPLETELY and res.plan is None
 
 
 def test_an_unsupported_kind_is_refused_not_planned() -> None:
@@ -195,26 +200,36 @@ def test_no_plan_is_returned_that_the_validator_did_not_pass(
     import vgp.up_engine as engine
 
     p = toggle(f_default=True, needs_f=True)
-    bad = Outcome("solved", "gps", [], 0, False, 0.0, 0,
-                  message="invalid plan: the goals do not hold after the last step")
-    monkeypatch.setattr(engine, "_plan", lambda problem, options: bad)
+    bad = Outcome(Status.SOLVED, "gps", [], 0, False, 0.0, 0,
+                  message="invalid plan: the goals do not hold after the last step",
+                  extra={"validated_by": "unified-planning"})
+    monkeypatch.setattr(engine, "plan", lambda problem, options: bad)
     res = solve(p)
     assert res.status is ST.INTERNAL_ERROR and res.plan is None
     assert "goals do not hold" in res.log_messages[0].message
+
+
+def test_a_lifted_plan_is_checked_by_unified_planning_too(board: Any) -> None:
+    p = board
+    res = solve(p, domain=str(MIXED), strategy="lifted")
+    assert res.status is ST.SOLVED_SATISFICING and res.metrics["strategy"] == "lifted"
+    assert check(p, res.plan) == ("VALID", [int(res.metrics["cost"])])
 
 
 # --- parameters ------------------------------------------------------------------------------
 
 def test_unknown_parameters_are_refused_naming_the_known_ones() -> None:
     with pytest.raises(InputError, match=r"unknown parameter 'heuristic'.*known: anytime, "
-                                         r"anytime_budget, rules, seed, strategy"):
+                                         r"anytime_budget, domain, rules, seed, strategy"):
         S.OneshotPlanner(name="vgp", params={"heuristic": "hff"})
     with pytest.raises(InputError, match="unknown strategy 'bfs'"):
         S.OneshotPlanner(name="vgp", params={"strategy": "bfs"})
     with pytest.raises(InputError, match="anytime_budget must be an integer of at least 1"):
         S.AnytimePlanner(name="vgp", params={"anytime_budget": 0})
     with pytest.raises(InputError, match="no such file"):
-        S.OneshotPlanner(name="vgp", params={"rules": "/nonexistent.rules"})
+        S.OneshotPlanner(name="vgp", params={"domain": str(MIXED), "rules": "/none.rules"})
+    with pytest.raises(InputError, match="rules need domain"):
+        S.OneshotPlanner(name="vgp", params={"rules": str(MIXED_RULES)})
 
 
 def test_parameters_reach_the_planning_path_strings_too(monkeypatch: pytest.MonkeyPatch
@@ -222,13 +237,13 @@ def test_parameters_reach_the_planning_path_strings_too(monkeypatch: pytest.Monk
     import vgp.up_engine as engine
 
     seen: list[Any] = []
-    real = engine._plan
+    real = engine.plan
 
     def spy(problem: Any, options: Any) -> Outcome:
         seen.append(options)
         return real(problem, options)
 
-    monkeypatch.setattr(engine, "_plan", spy)
+    monkeypatch.setattr(engine, "plan", spy)
     p = toggle(f_default=True, needs_f=True)
     res = solve(p, strategy="dfs", anytime="true", anytime_budget="50", seed="3")
     assert res.status is ST.SOLVED_SATISFICING and res.metrics["strategy"] == "dfs"
@@ -237,45 +252,49 @@ def test_parameters_reach_the_planning_path_strings_too(monkeypatch: pytest.Monk
         "dfs", True, 50, 3)
 
 
-def board(tmp_path: Path, rows: int = 4, blocks: int = 4, letters: int = 2, seed: int = 1
-          ) -> Any:
-    """A mixed-pieces board read by unified-planning, as a user would have it."""
+@pytest.fixture(scope="module")
+def board(tmp_path_factory: pytest.TempPathFactory) -> Any:
+    """A 4x4 mixed-pieces board read by unified-planning, as a user would have it."""
     from vgp.model.mixed_pieces import generate
     from vgp.pddl import parse_problem
 
-    pfile = write(tmp_path / "board.pddl", generate(rows, rows, blocks, letters, seed)
-                  .problem().to_pddl())
+    pfile = write(tmp_path_factory.mktemp("board") / "board.pddl",
+                  generate(4, 4, 4, 2, 1).problem().to_pddl())
     return parse_problem(MIXED, pfile)
 
 
-def test_rules_steer_the_engine(tmp_path: Path) -> None:
-    p = board(tmp_path)
-    res = solve(p, rules=str(MIXED_RULES))
+def test_rules_steer_the_engine(board: Any) -> None:
+    p = board
+    res = solve(p, domain=str(MIXED), rules=str(MIXED_RULES))
     assert res.status is ST.SOLVED_SATISFICING and check(p, res.plan)[0] == "VALID"
     assert res.metrics["strategy"] == "dfs" and int(res.metrics["rule_firings"]) > 0
+    # as in vgp solve, the domain's own rule file by default
+    assert solve(p, domain=str(MIXED)).metrics["rules"] == str(MIXED_RULES)
+    assert "rules" not in solve(p).metrics
 
 
-def test_rules_for_another_domain_are_said_to_be_wrong(tmp_path: Path) -> None:
+def test_rules_that_do_not_fit_their_domain_are_said_to_be_wrong(tmp_path: Path, board: Any
+                                                                 ) -> None:
     rules = write(tmp_path / "other.rules",
                   "(define (control-rules mixed_pieces)\n"
                   "  (:rule r :choice operator :candidate no-such-op :select true))\n")
     with pytest.raises(InputError, match=r"other\.rules:2"):
-        solve(toggle(f_default=True, needs_f=True), rules=str(rules))
+        solve(board, domain=str(MIXED), rules=str(rules))
 
 
-def test_oneshot_anytime_is_never_above_the_plain_plan(tmp_path: Path) -> None:
-    p = board(tmp_path)
-    plain = solve(p, rules=str(MIXED_RULES))
-    better = solve(p, rules=str(MIXED_RULES), anytime_budget=2000)
+def test_oneshot_anytime_is_never_above_the_plain_plan(board: Any) -> None:
+    p = board
+    plain = solve(p, domain=str(MIXED))
+    better = solve(p, domain=str(MIXED), anytime_budget=2000)
     assert check(p, better.plan)[0] == "VALID"
     assert int(better.metrics["cost"]) <= int(plain.metrics["cost"])
 
 
 # --- anytime ---------------------------------------------------------------------------------
 
-def test_anytime_planner_yields_strictly_cheaper_valid_plans(tmp_path: Path) -> None:
-    p = board(tmp_path)
-    with S.AnytimePlanner(name="vgp", params={"rules": str(MIXED_RULES),
+def test_anytime_planner_yields_strictly_cheaper_valid_plans(board: Any) -> None:
+    p = board
+    with S.AnytimePlanner(name="vgp", params={"domain": str(MIXED),
                                                 "anytime_budget": 4000}) as planner:
         assert planner.ensures(AnytimeGuarantee.INCREASING_QUALITY)
         results = list(planner.get_solutions(p))  # the budget ends it, not a clock

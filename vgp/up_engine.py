@@ -1,35 +1,38 @@
 """vgp's engine in unified-planning: ``OneshotPlanner(name="vgp")`` and
 ``AnytimePlanner(name="vgp")`` work after ``import vgp`` (see :mod:`vgp.up_registration`).
+It plans through the planning path, :func:`vgp.planning.plan`, as every door of vgp does.
 
 Parameters (``params={...}``; strings are read too, as unified-planning passes them):
-``strategy`` (``gbfs``, ``dfs``; by default dfs with rules, gbfs without), ``rules`` (a
-control-rule file, checked against the problem's own domain), ``anytime`` (keep improving the
-plan until the timeout or the budget), ``anytime_budget`` (plan rewrites: the same plan on any
-machine), ``seed`` (of the improvement's perturbations). Any other parameter is refused when
-the engine is made.
+``domain`` (the PDDL domain file the problem was read from: its own rule file, beside it,
+steers, as in ``vgp solve``), ``rules`` (a control-rule file for that domain), ``strategy``
+(``dfs``, ``gbfs``, ``lifted``; by default vgp chooses), ``anytime`` (keep improving the plan
+until the timeout or the budget), ``anytime_budget`` (the improvement's rewrites or
+expansions: the same plan on any machine), ``seed`` (of the improvement's perturbations).
+Any other parameter is refused when the engine is made.
 
 Statuses, vgp's on the left:
 
-=================  =========================  ==========================================
-solved             ``SOLVED_SATISFICING``     vgp proves no optimality
-unsolvable         ``UNSOLVABLE_PROVEN``      the whole search space was searched
-gave-up            ``UNSOLVABLE_INCOMPLETELY``  an incomplete search ended without a plan
-timeout            ``TIMEOUT``                the clock or a node budget
-error              ``INTERNAL_ERROR``         an invalid plan, or planning failed
-(not translated)   ``UNSUPPORTED_PROBLEM``    a kind or construct vgp does not plan with
-=================  =========================  ==========================================
+================  ===========================  ========================================
+solved            ``SOLVED_SATISFICING``       vgp proves no optimality
+unsolvable        ``UNSOLVABLE_PROVEN``        the whole search space was searched
+gave-up           ``UNSOLVABLE_INCOMPLETELY``  an incomplete search ended without a plan
+timeout           ``TIMEOUT``                  the clock or a node budget
+error             ``INTERNAL_ERROR``           an invalid plan, or planning failed
+(not read)        ``UNSUPPORTED_PROBLEM``      a kind or construct vgp does not plan with
+================  ===========================  ========================================
 
-Every plan is checked by unified-planning's validator on the planning path before it is
-returned; the cost reported is the validator's.
+No plan is returned that unified-planning's validator has not passed (the planning path's
+validation, or the engine's own where the path replayed a lifted plan instead); the cost
+reported is the validator's. ``AnytimePlanner`` yields the first plan, then each strictly
+cheaper one (:meth:`VgpEngine._get_solutions`).
 """
 
 from __future__ import annotations
 
-import re
 import time
 import warnings
 from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import IO, Any
 
@@ -45,70 +48,26 @@ from unified_planning.engines.mixins.anytime_planner import AnytimeGuarantee
 from unified_planning.model import ProblemKind
 from unified_planning.plans import ActionInstance, SequentialPlan
 
-from vgp.errors import InputError, PlanningError, read_text
-from vgp.gps.engine import STRATEGIES
-from vgp.gps.from_up import UnsupportedProblem, task_from_up
-from vgp.gps.task import Task
-from vgp.rules import RuleSet, Signature, load_rules_text
-from vgp.solve import Outcome
+from vgp.errors import InputError, PlanningError
+from vgp.gps.from_up import UnsupportedProblem
+from vgp.planning import Outcome, PlanOptions, Problem, Status, plan, validate
 
-PARAMETERS = ("anytime", "anytime_budget", "rules", "seed", "strategy")
+PARAMETERS = ("anytime", "anytime_budget", "domain", "rules", "seed", "strategy")
 # The anytime mode's improvement rounds: rewrites of the first, doubled from round to round.
 FIRST_ROUND_BUDGET = 100
 
 _STATUS = {
-    "solved": PlanGenerationResultStatus.SOLVED_SATISFICING,
-    "unsolvable": PlanGenerationResultStatus.UNSOLVABLE_PROVEN,
-    "gave-up": PlanGenerationResultStatus.UNSOLVABLE_INCOMPLETELY,
-    "timeout": PlanGenerationResultStatus.TIMEOUT,
-    "error": PlanGenerationResultStatus.INTERNAL_ERROR,
+    Status.SOLVED: PlanGenerationResultStatus.SOLVED_SATISFICING,
+    Status.UNSOLVABLE: PlanGenerationResultStatus.UNSOLVABLE_PROVEN,
+    Status.GAVE_UP: PlanGenerationResultStatus.UNSOLVABLE_INCOMPLETELY,
+    Status.TIMEOUT: PlanGenerationResultStatus.TIMEOUT,
+    Status.ERROR: PlanGenerationResultStatus.INTERNAL_ERROR,
 }
 
 
-@dataclass(frozen=True)
-class _Options:
-    """The fields of the planning path's options this engine sets."""
-
-    strategy: str | None = None
-    rules: RuleSet | None = None
-    time_limit: float | None = None
-    anytime: bool = False
-    anytime_budget: int | None = None
-    seed: int = 0
-
-
-def _plan(up_problem: Any, options: _Options) -> Outcome:
-    """The planning path: plan for ``up_problem``, validate a plan found (a plan that fails
-    is status error). Raises :class:`UnsupportedProblem` where the problem cannot be read."""
-    from vgp.gps.engine import plan
-    from vgp.gps.task import gc_paused
-    from vgp.rules import RulePolicy
-    from vgp.validate import validate
-
-    task = task_from_up(up_problem)
-    policy = RulePolicy(options.rules) if options.rules is not None else None
-    strategy = options.strategy or ("dfs" if policy is not None else "gbfs")
-    improving = options.anytime or options.anytime_budget is not None
-    # A budget run without a clock still ends at its budget; the engine wants a deadline.
-    limit = options.time_limit if options.time_limit is not None or not improving else 3600.0
-    with gc_paused():
-        res = plan(task, strategy, limit, policy=policy, anytime=improving,
-                   anytime_budget=options.anytime_budget, seed=options.seed)
-    out = Outcome(res.status.value, "gps", res.plan, res.cost, False, res.time_s, res.nodes,
-                  extra={"strategy": strategy, "decisions": res.decisions})
-    if policy is not None:
-        out.extra["rule_firings"] = dict(policy.firings)
-    if out.status == "solved":
-        verdict = validate(up_problem, out.plan)
-        out.valid, out.cost = verdict.valid, verdict.cost
-        if not verdict.valid:
-            out.status, out.message = "error", verdict.describe()
-    return out
-
-
-def up_status(status: str) -> PlanGenerationResultStatus:
+def up_status(status: Status) -> PlanGenerationResultStatus:
     """Unified-planning's status for one of vgp's."""
-    return _STATUS[str(status)]
+    return _STATUS[status]
 
 
 class VgpEngine(Engine, OneshotPlannerMixin, AnytimePlannerMixin):  # type: ignore[misc]
@@ -122,19 +81,18 @@ class VgpEngine(Engine, OneshotPlannerMixin, AnytimePlannerMixin):  # type: igno
         if unknown:
             raise InputError(f"vgp engine: unknown parameter {', '.join(map(repr, unknown))} "
                              f"(known: {', '.join(PARAMETERS)})")
-        strategy = params.get("strategy")
-        if strategy is not None and strategy not in STRATEGIES:
-            raise InputError(f"vgp engine: unknown strategy {strategy!r} "
-                             f"(known: {', '.join(STRATEGIES)})")
-        self._strategy: str | None = strategy
-        rules = params.get("rules")
-        self._rules_path = None if rules is None else Path(rules)
-        # Read now, so that a missing file is said at once; checked against each problem.
-        self._rules_text = None if self._rules_path is None else read_text(self._rules_path)
-        self._anytime = _flag("anytime", params.get("anytime", False))
+        self._domain = _file("domain", params.get("domain"))
+        rules = _file("rules", params.get("rules"))
+        if rules is not None and self._domain is None:
+            raise InputError("vgp engine: rules need domain, the PDDL domain file they are "
+                             "written for", rules)
         budget = params.get("anytime_budget")
-        self._budget = None if budget is None else _integer("anytime_budget", budget, 1)
-        self._seed = _integer("seed", params.get("seed", 0), 0)
+        # Checked as the planning path checks them, now rather than at the first problem.
+        self._options = PlanOptions(
+            strategy=params.get("strategy"), rules="default" if rules is None else rules,
+            time_limit=None, anytime=_flag("anytime", params.get("anytime", False)),
+            anytime_budget=None if budget is None else _integer("anytime_budget", budget, 1),
+            seed=_integer("seed", params.get("seed", 0), 0))
 
     @property
     def name(self) -> str:
@@ -169,68 +127,60 @@ class VgpEngine(Engine, OneshotPlannerMixin, AnytimePlannerMixin):  # type: igno
         timeout: float | None = None, output_stream: IO[str] | None = None,
     ) -> PlanGenerationResult:
         _warn_ignored(heuristic, output_stream)
-        options = _Options(time_limit=timeout, anytime=self._anytime,
-                           anytime_budget=self._budget)
+        options = replace(self._options, time_limit=timeout)
         return self._result(problem, *self._run(problem, options))
 
     def _get_solutions(
         self, problem: Any, timeout: float | None = None, output_stream: IO[str] | None = None,
     ) -> Iterator[PlanGenerationResult]:
         """The first plan, then each strictly cheaper one: improvement rounds of doubling
-        rewrite budgets (up to ``anytime_budget``), each from the start, so that a round's
-        plan does not depend on the load; they end at the timeout, at the budget, or when a
-        round ends before its budget (the improvement has nothing left to try)."""
+        budgets (up to ``anytime_budget``), each from the start, so that a round's plan does
+        not depend on the load; they end at the timeout, at the budget, or when a round ends
+        before its budget (the improvement has nothing left to try)."""
         _warn_ignored(None, output_stream)
         deadline = None if timeout is None else time.monotonic() + timeout
-        out, failure = self._run(problem, _Options(time_limit=timeout))
+        first = replace(self._options, time_limit=timeout, anytime=False, anytime_budget=None)
+        out, failure = self._run(problem, first)
         yield self._result(problem, out, failure)
-        if out is None or out.status != "solved" or out.cost is None:
+        if out is None or not out.solved or out.cost is None:
             return
         best = out.cost
-        budget = FIRST_ROUND_BUDGET
-        while True:
-            if self._budget is not None:
-                budget = min(budget, self._budget)
+        cap = self._options.anytime_budget
+        budget = FIRST_ROUND_BUDGET if cap is None else min(FIRST_ROUND_BUDGET, cap)
+        while deadline is None or deadline > time.monotonic():
             left = None if deadline is None else deadline - time.monotonic()
-            if left is not None and left <= 0:
-                return
-            out, failure = self._run(problem, _Options(time_limit=left, anytime_budget=budget))
-            if out is not None and out.status == "solved" and out.cost is not None \
-                    and out.cost < best:
+            out, failure = self._run(problem, replace(first, time_limit=left,
+                                                      anytime_budget=budget))
+            if out is not None and out.solved and out.cost is not None and out.cost < best:
                 best = out.cost
                 yield self._result(problem, out, failure)
-            spent = 0 if out is None else out.extra.get("decisions", {}).get(
-                "anytime-rewrites", 0)
-            if budget == self._budget or spent < budget:
+            if out is None or budget == cap or not _spent(out, budget):
                 return
-            budget *= 2
+            budget = 2 * budget if cap is None else min(2 * budget, cap)
 
-    def _run(self, problem: Any, options: _Options
+    def _run(self, up_problem: Any, options: PlanOptions
              ) -> tuple[Outcome | None, tuple[PlanGenerationResultStatus, str] | None]:
         """The planning path's outcome, or the status and message that stand for it."""
-        if not self.supports(problem.kind):
+        if not self.supports(up_problem.kind):
             return None, (PlanGenerationResultStatus.UNSUPPORTED_PROBLEM,
                           "vgp does not support this kind of problem")
-        options = replace(options, strategy=self._strategy, seed=self._seed)
         try:
-            if self._rules_text is not None:
-                options = replace(options, rules=self._rules(problem))
-            return _plan(problem, options), None
+            problem = Problem.from_up(up_problem)
         except UnsupportedProblem as e:
             return None, (PlanGenerationResultStatus.UNSUPPORTED_PROBLEM, str(e))
+        problem.domain_path = self._domain
+        try:
+            out = plan(problem, options)
         except InputError:
-            raise  # the user's rule file does not fit the problem: said as such
+            raise  # the user's files (a rule file that does not fit its domain): said as such
         except PlanningError as e:  # e.g. too large to ground, a cost left undefined
             return None, (PlanGenerationResultStatus.INTERNAL_ERROR, str(e))
-
-    def _rules(self, problem: Any) -> RuleSet:
-        assert self._rules_text is not None
-        # A unified-planning problem keeps no domain name: the rule file's is taken, and every
-        # name its rules use is still checked against the problem.
-        m = re.search(r"\(\s*control-rules\s+([^\s()]+)", self._rules_text)
-        domain = m.group(1).lower() if m else str(problem.name)
-        sig = _signature(domain, problem, task_from_up(problem))
-        return load_rules_text(self._rules_text, sig, self._rules_path)
+        if out.solved and out.extra.get("validated_by") != "unified-planning":
+            verdict = validate(up_problem, out.plan)  # the path replayed a lifted plan
+            out.valid, out.cost = verdict.valid, verdict.cost
+            if not verdict.valid:
+                out.status, out.message = Status.ERROR, verdict.describe()
+        return out, None
 
     def _result(self, problem: Any, out: Outcome | None,
                 failure: tuple[PlanGenerationResultStatus, str] | None
@@ -241,20 +191,31 @@ class VgpEngine(Engine, OneshotPlannerMixin, AnytimePlannerMixin):  # type: igno
             return PlanGenerationResult(status, None, self.name,
                                         log_messages=[LogMessage(LogLevel.INFO, message)])
         metrics = {"time_s": f"{out.time_s:.4f}", "nodes": str(out.nodes)}
-        if "strategy" in out.extra:
-            metrics["strategy"] = str(out.extra["strategy"])
+        for key in ("strategy", "rules"):
+            if key in out.extra:
+                metrics[key] = str(out.extra[key])
         if "rule_firings" in out.extra:
             metrics["rule_firings"] = str(sum(out.extra["rule_firings"].values()))
         logs = [LogMessage(LogLevel.INFO, out.message)] if out.message else []
-        plan = None
-        if out.status == "solved":
+        up_plan = None
+        if out.solved:
             if not out.valid:  # never a plan the validator has not passed
                 return PlanGenerationResult(
                     PlanGenerationResultStatus.INTERNAL_ERROR, None, self.name, metrics,
                     [LogMessage(LogLevel.ERROR, out.message or "the plan was not validated")])
-            plan = _up_plan(problem, out)
+            up_plan = _up_plan(problem, out)
             metrics["cost"] = str(out.cost)
-        return PlanGenerationResult(up_status(out.status), plan, self.name, metrics, logs)
+        return PlanGenerationResult(up_status(out.status), up_plan, self.name, metrics, logs)
+
+
+def _spent(out: Outcome, budget: int) -> bool:
+    """Whether an improvement round used its whole budget; one that did not has nothing left
+    to try, and a larger budget gives the same plan."""
+    search = out.extra.get("search")
+    if search:  # the lifted branch and bound: expansions, and whether it searched them all
+        return not search.get("exhausted") and search.get("nodes", 0) >= budget
+    rewrites: int = out.extra.get("decisions", {}).get("anytime-rewrites", 0)
+    return rewrites >= budget
 
 
 def _up_plan(problem: Any, out: Outcome) -> SequentialPlan:
@@ -264,29 +225,19 @@ def _up_plan(problem: Any, out: Outcome) -> SequentialPlan:
                            for a in out.plan])
 
 
-def _signature(domain: str, problem: Any, task: Task) -> Signature:
-    """What a rule file may name, from the problem itself (it may come from no file)."""
-
-    def type_name(t: Any) -> str | None:
-        return str(t.name) if t.is_user_type() else None
-
-    predicates: dict[str, tuple[str | None, ...]] = {}
-    functions: dict[str, tuple[str | None, ...]] = {}
-    for fl in problem.fluents:
-        params = tuple(type_name(p.type) for p in fl.signature)
-        if fl.type.is_bool_type():
-            predicates[fl.name] = params
-        elif fl.name != "total-cost":
-            functions[fl.name] = params
-    constants = {str(o.name): type_name(o.type) for o in problem.all_objects}
-    return Signature(domain, task.type_parents, predicates, functions,
-                     {op.name: op for op in task.operators}, constants)
-
-
 def _warn_ignored(heuristic: object, output_stream: object) -> None:
     for what, value in (("heuristic", heuristic), ("output_stream", output_stream)):
         if value is not None:
             warnings.warn(f"the vgp engine ignores {what}", stacklevel=3)
+
+
+def _file(name: str, value: object) -> Path | None:
+    if value is None:
+        return None
+    path = Path(str(value))
+    if not path.is_file():
+        raise InputError(f"vgp engine: {name}: no such file", path)
+    return path
 
 
 def _flag(name: str, value: object) -> bool:
