@@ -34,7 +34,7 @@ def to_up_plan(problem: Any, plan: Sequence[Action]) -> tuple[Any, Verdict | Non
     objects = {str(o.name).lower(): o for o in problem.all_objects}
     instances = []
     for i, step in enumerate(plan, start=1):
-        act = actions.get(step.name)
+        act = actions.get(step.name.lower())
         if act is None:
             return None, Verdict(False, None, i, f"unknown action {step}")
         if len(step.args) != len(act.parameters):
@@ -44,7 +44,7 @@ def to_up_plan(problem: Any, plan: Sequence[Action]) -> tuple[Any, Verdict | Non
             )
         args = []
         for name, param in zip(step.args, act.parameters, strict=True):
-            obj = objects.get(name)
+            obj = objects.get(name.lower())
             if obj is None:
                 return None, Verdict(False, None, i, f"unknown object {name!r} in {step}")
             if not obj.type.is_subtype(param.type):
