@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import Any
 
 import pytest
 
@@ -35,6 +34,9 @@ from vgp.rules import RulePolicy, RuleSet, load_rules
 
 ROOT = Path(__file__).resolve().parent.parent
 DOMAIN = ROOT / "domains/mixed_pieces.pddl"
+# The time limit of a budgeted run: a safety net, never what ends it (the budget does, so the
+# plan is the same on any machine under any load).
+SAFETY_NET_S = 600.0
 
 
 @pytest.fixture(scope="module")
@@ -313,49 +315,41 @@ def test_bindings_probes_reach_the_optimum_where_min_max_misses_it(name: str, op
     assert plain is None
 
 
-def test_anytime_has_a_first_plan_before_grounding(
+def test_engine_anytime_starts_from_the_plain_plan(
     rules: RuleSet, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Against the clock, the lifted descent gives a first plan before the grounding; when
-    grounding does not finish in time that plan is the answer (without --anytime: none)."""
+    """The engine's anytime improves the plan the same call without it gives (its lifted first
+    plan against the clock, before grounding, went with the one planning path, f83bfc7; there,
+    where grounding runs out, the lifted descent's plan is the answer:
+    tests/test_cli.py::test_rules_plan_where_grounding_runs_out_of_time)."""
     from vgp.gps import engine
 
-    p, _ = board(7, 18, 5, 41)
-    task = p.task
-    early: list[Any] = []
-    lifted_first = engine._lifted_first
-
-    def spy(*args: Any) -> Any:
-        early.append(lifted_first(*args))
-        return early[-1]
-
-    monkeypatch.setattr(engine, "_lifted_first", spy)
-    out = plan(task, "dfs", 5.0, policy=RulePolicy(rules), anytime=True)
-    assert out.status is Status.SOLVED and out.first_time_s is not None
-    assert len(early) == 1 and early[0] is not None  # the lifted descent gave the first plan
-    assert out.first_time_s == early[0].first_time_s < out.time_s
-    assert out.cost is not None and out.first_cost == early[0].cost
-    assert out.cost <= out.first_cost
+    task = board(7, 18, 5, 41)[0].task
+    plain = plan(task, "dfs", SAFETY_NET_S, policy=RulePolicy(rules))
+    out = plan(task, "dfs", SAFETY_NET_S, policy=RulePolicy(rules), anytime=True,
+               anytime_budget=2_000)
+    assert plain.status is out.status is Status.SOLVED
+    assert out.first_cost == plain.first_cost
+    assert out.cost is not None and plain.cost is not None and out.cost <= plain.cost
 
     def no_time(*args: object, **kwargs: object) -> GroundTask:
         raise TimeoutError("grounding")
 
     monkeypatch.setattr(engine, "ground", no_time)
-    early = plan(task, "dfs", 5.0, policy=RulePolicy(rules), anytime=True)
-    assert early.status is Status.SOLVED and early.plan
-    assert validate(p.validation_problem(early.plan), early.plan).valid
-    assert plan(task, "dfs", 5.0, policy=RulePolicy(rules)).status is Status.TIMEOUT
+    out = plan(task, "dfs", SAFETY_NET_S, policy=RulePolicy(rules), anytime=True,
+               anytime_budget=2_000)
+    assert out.status is Status.TIMEOUT and not out.plan
 
 
 def test_a_rewrite_budget_keeps_the_clock_out_of_the_first_plan(
     rules: RuleSet, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from vgp.gps import engine
+    from vgp.gps.lifted import LiftedPlanner
 
-    def clocked(*args: object) -> None:
+    def clocked(*args: object, **kwargs: object) -> None:
         raise AssertionError("a clock-bounded first plan under a rewrite budget")
 
-    monkeypatch.setattr(engine, "_lifted_first", clocked)
-    out = plan(board(6, 12, 4, 5)[0].task, "dfs", 5.0, policy=RulePolicy(rules), anytime=True,
-               anytime_budget=50)
+    monkeypatch.setattr(LiftedPlanner, "solve", clocked)  # the lifted descent: none here
+    out = plan(board(6, 12, 4, 5)[0].task, "dfs", SAFETY_NET_S, policy=RulePolicy(rules),
+               anytime=True, anytime_budget=50)
     assert out.status is Status.SOLVED

@@ -248,9 +248,10 @@ def test_improved_plan_is_handed_out_at_the_start(demo: MixedAdapter, base: Plan
 def test_the_learned_policy_keeps_to_its_decision_budget(demo: MixedAdapter) -> None:
     """With no time left in the decision, the learned policy takes the new plan it has and
     plans nothing further (said in the monitoring line); with time, it may plan more."""
-    from vgp.replan import command, replanner
+    from vgp.cli import replan_options
+    from vgp.replan import replanner
 
-    assert command.DECISION_BUDGET_S == replanner.DECISION_BUDGET_S
+    assert replan_options.DECISION_BUDGET_S == replanner.DECISION_BUDGET_S
     expected = demo.initial()
     rest = demo.plan(expected).plan
     observed = demo.apply(expected, rest[0])  # one step that was not expected
