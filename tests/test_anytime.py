@@ -115,7 +115,8 @@ def test_anytime_reaches_the_optimum_on_a_small_board(rules: RuleSet) -> None:
     # (bench/data/mixed_small_optima.tsv); the paper's greedy and the rules' first plan pay 828.
     sc = generate(3, 3, 4, 3, 100)
     task = task_from_data(DOMAIN, sc.problem())
-    res = plan(task, "dfs", 30, policy=RulePolicy(rules), anytime=True, anytime_budget=30_000)
+    res = plan(task, "dfs", SAFETY_NET_S, policy=RulePolicy(rules), anytime=True,
+               anytime_budget=30_000)
     assert res.status is Status.SOLVED and res.first_cost is not None
     assert res.first_cost > 554
     assert res.cost == 554
@@ -183,7 +184,7 @@ def test_nothing_to_improve_on_an_empty_or_one_move_plan() -> None:
 
 def test_engine_anytime_same_budget_same_plan(rules: RuleSet) -> None:
     task = task_from_data(DOMAIN, generate(5, 5, 10, 4, 9).problem())
-    runs = [plan(task, "dfs", 60, policy=RulePolicy(rules), anytime=True,
+    runs = [plan(task, "dfs", SAFETY_NET_S, policy=RulePolicy(rules), anytime=True,
                  anytime_budget=8_000) for _ in range(2)]
     assert runs[0].plan == runs[1].plan
     assert runs[0].decisions["anytime-rewrites"] >= 8_000  # the budget, not the clock, ended it

@@ -155,8 +155,10 @@ def test_anytime_improves_to_the_proven_optimum() -> None:
 
     sc = read_caserta(ROOT / "benchmarks/caserta/3x3/data3-3-1.dat")
     task = task_from_data(ROOT / "domains/port.pddl", sc.problem())
-    first = plan(task, time_limit=30)
-    better = plan(task, time_limit=30, anytime=True)
+    # Phases 0-2 end by themselves below the budget (at 2,686 rewrites), then phase 3's
+    # weighted A* rounds finish (17 s in all at load 9 on 2 cores): the limit is a safety net.
+    first = plan(task, time_limit=600)
+    better = plan(task, time_limit=600, anytime=True, anytime_budget=100_000)
     assert better.status is Status.SOLVED and better.cost is not None
     assert better.cost == 6 <= (first.cost or 0)
     assert better.decisions["anytime-rounds"] >= 1

@@ -33,7 +33,7 @@ def rules() -> RuleSet:
 
 def test_demo_plan_is_the_ground_engines(rules: RuleSet) -> None:
     task = load([DEMO]).task
-    ground = plan(task, "dfs", 30, policy=RulePolicy(rules))
+    ground = plan(task, "dfs", None, policy=RulePolicy(rules))
     lifted = plan_lifted(task, rules)
     assert lifted.status == "solved" and lifted.valid
     assert lifted.plan == ground.plan and lifted.cost == ground.cost
@@ -43,7 +43,7 @@ def test_demo_plan_is_the_ground_engines(rules: RuleSet) -> None:
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_8x8_plans_replay_and_cost_like_the_ground_engine(rules: RuleSet, seed: int) -> None:
     task = task_from_data(MIXED, generate(8, 8, 30, 6, seed).problem())
-    ground = plan(task, "dfs", 30, policy=RulePolicy(rules), improve=False)
+    ground = plan(task, "dfs", None, policy=RulePolicy(rules), improve=False)
     lifted = plan_lifted(task, rules)
     assert lifted.status == "solved" and lifted.valid
     assert replay(task, lifted.plan) == (True, lifted.cost, "")
@@ -163,17 +163,22 @@ def test_commit_mode_keeps_to_its_goal_and_replays(rules: RuleSet) -> None:
     assert commit.decisions["goal"] < fresh.decisions["goal"]
 
 
-def test_the_time_limit_holds_inside_a_descent() -> None:
+def test_the_time_limit_holds_inside_a_descent(monkeypatch: pytest.MonkeyPatch) -> None:
     """Without rules every choice is an enumeration: on a 100x100 board the first descent
     alone runs for minutes; it stops at the limit (it used to check the clock between
     descents only)."""
-    import time
+    import itertools
+    import types
+
+    import vgp.gps.lifted as lifted
 
     task = task_from_data(MIXED, generate(100, 100, 2000, 6, seed=1).problem())
-    start = time.monotonic()
-    got = plan_lifted(task, None, time_limit=0.5)
+    # a clock that advances one second per reading: the limit is 1000 readings on any machine
+    ticks = itertools.count()
+    monkeypatch.setattr(lifted, "time", types.SimpleNamespace(monotonic=lambda: next(ticks)))
+    got = plan_lifted(task, None, time_limit=1000)
     assert got.status == "timeout" and got.steps == 0
-    assert time.monotonic() - start < 3.0
+    assert next(ticks) <= 1005  # it ended at the first reading past the limit
 
 
 def test_a_bindings_select_keeps_to_its_own_operator() -> None:
@@ -185,7 +190,7 @@ def test_a_bindings_select_keeps_to_its_own_operator() -> None:
 
     port = domain_file("port")
     task = task_from_data(port, generate_port(2, large=2).problem())
-    got = plan_lifted(task, load_rules(port.with_suffix(".rules"), port), time_limit=10)
+    got = plan_lifted(task, load_rules(port.with_suffix(".rules"), port))
     assert got.status == "solved" and got.valid
     assert replay(task, got.plan) == (True, got.cost, "")
 
@@ -397,7 +402,7 @@ def test_a_deep_descent_is_cut_not_a_recursion_error(monkeypatch: pytest.MonkeyP
 
     task = task_from_data(MIXED, generate(12, 12, 40, 4, seed=1).problem())
     monkeypatch.setattr(lifted, "MAX_DEPTH", 2)
-    got = plan_lifted(task, None, time_limit=5)  # no rules: goal chains go deep
+    got = plan_lifted(task, None)  # no rules: goal chains go deep
     assert got.status in ("solved", "timeout", "gave-up")
     assert got.decisions.get("depth-limit", 0) > 0
     assert got.status != "gave-up" or "subgoals deep" in got.message

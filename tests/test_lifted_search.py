@@ -120,7 +120,7 @@ def test_the_bound_follows_the_state_through_apply_and_undo() -> None:
 @pytest.mark.parametrize(("cls", "k"), [("3x3", 1), ("4x4", 2), ("4x4", 5), ("3x5", 3)])
 def test_search_reaches_the_optimum_and_says_it_is_exhaustive(cls: str, k: int) -> None:
     sc, task = port_task(caserta(cls, k))
-    res = plan_lifted_anytime(task, RULES, 60)
+    res = plan_lifted_anytime(task, RULES, float("inf"), max_nodes=5_000)  # exhausted by 444
     assert res.status == "solved" and res.valid, res.message
     states, cost = sc.replay([(a.name, tuple(a.args)) for a in res.plan])
     assert sc.goal_reached(states[-1]) and cost == res.cost == optimum(cls, k)
@@ -132,13 +132,13 @@ def test_the_bound_cuts_the_search_to_the_same_cost() -> None:
     _, task = port_task(caserta("4x4", 5))
     out = {}
     for bound in (RULES.lower_bound, None):
-        first = plan_lifted(task, RULES, 10)
+        first = plan_lifted(task, RULES)
         lp = LiftedPlanner(task, RULES)
         steps = [(next(o for o in task.operators if o.name == a.name),
                   dict(zip(next(o for o in task.operators if o.name == a.name).variables,
                            a.args, strict=True))) for a in first.plan]
-        _, cost, stats = discrepancy_search(lp, steps, first.cost or 0, bound,
-                                            time.monotonic() + 60)
+        _, cost, stats = discrepancy_search(lp, steps, first.cost or 0, bound, float("inf"),
+                                            max_nodes=100_000)  # exhausted by 24,542
         assert stats.exhausted
         out[bound is None] = cost, stats.nodes
         assert lp.state.atoms == set(task.init)  # left at the initial state
@@ -148,8 +148,8 @@ def test_the_bound_cuts_the_search_to_the_same_cost() -> None:
 
 def test_a_node_budget_gives_the_same_plan_whatever_the_clock() -> None:
     _, task = port_task(caserta("5x4", 7))
-    a = plan_lifted_anytime(task, RULES, 60, max_nodes=60)
-    b = plan_lifted_anytime(task, RULES, 60, max_nodes=60)
+    a = plan_lifted_anytime(task, RULES, float("inf"), max_nodes=60)
+    b = plan_lifted_anytime(task, RULES, float("inf"), max_nodes=60)
     assert a.plan == b.plan and a.search == b.search and a.search["nodes"] == 60
     assert a.cost is not None and a.first_cost is not None and a.cost <= a.first_cost
 
@@ -160,7 +160,7 @@ def test_search_without_rules_or_bound_improves_or_keeps_the_plan() -> None:
     sc = generate(3, 3, 4, 2, seed=3)
     task = task_from_data(domain_file("mixed_pieces"), sc.problem())
     rules = load_rules(ROOT / "domains" / "mixed_pieces.rules", domain_file("mixed_pieces"))
-    res = plan_lifted_anytime(task, rules, 3, max_nodes=200)
+    res = plan_lifted_anytime(task, rules, float("inf"), max_nodes=200)
     assert res.status == "solved" and res.cost is not None and res.first_cost is not None
     assert res.cost <= res.first_cost
     ok, cost, why = replay(task, res.plan)
@@ -177,7 +177,7 @@ def test_operators_that_no_instance_of_can_apply_are_never_candidates() -> None:
 
 def test_a_deadline_inside_the_first_expansion_ends_the_search_cleanly() -> None:
     _, task = port_task(caserta("5x6", 1))
-    first = plan_lifted(task, RULES, 10)
+    first = plan_lifted(task, RULES)
     lp = LiftedPlanner(task, RULES)
     ops = {o.name: o for o in task.operators}
     steps = [(ops[a.name], dict(zip(ops[a.name].variables, a.args, strict=True)))
@@ -191,21 +191,21 @@ def test_a_deadline_inside_the_first_expansion_ends_the_search_cleanly() -> None
 
 def test_an_incumbent_is_kept_unless_the_search_beats_it() -> None:
     _, task = port_task(caserta("4x4", 3))  # min-max 11, the optimum 10
-    best = plan_lifted_anytime(task, RULES, 5, max_nodes=3000)
+    best = plan_lifted_anytime(task, RULES, float("inf"), max_nodes=3000)
     assert best.search["exhausted"] and best.cost == optimum("4x4", 3)
     # from the optimum: nothing cheaper exists, the incumbent itself comes back
-    again = plan_lifted_anytime(task, RULES, 5, max_nodes=3000, incumbent=best.plan)
+    again = plan_lifted_anytime(task, RULES, float("inf"), max_nodes=3000, incumbent=best.plan)
     assert again.status == "solved" and again.plan == best.plan and again.cost == best.cost
     assert again.search["improved"] == 0 and again.first_cost == best.cost
     # from a worse plan (min-max's): the search improves on it
-    first = plan_lifted(task, RULES, 5)
+    first = plan_lifted(task, RULES)
     assert first.cost is not None and first.cost > best.cost
-    up = plan_lifted_anytime(task, RULES, 5, max_nodes=3000, incumbent=first.plan)
+    up = plan_lifted_anytime(task, RULES, float("inf"), max_nodes=3000, incumbent=first.plan)
     assert up.cost == best.cost and up.search["improved"] > 0 and up.first_cost == first.cost
 
 
 def test_a_goal_that_holds_already_needs_the_empty_plan() -> None:
     _, task = port_task([[1], [2]])
     done = dataclasses.replace(task, goal=(), goal_neg=())
-    res = plan_lifted_anytime(done, RULES, 1)
+    res = plan_lifted_anytime(done, RULES, float("inf"))
     assert (res.status, res.plan, res.cost, res.search["exhausted"]) == ("solved", [], 0, True)

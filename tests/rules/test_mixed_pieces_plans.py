@@ -83,7 +83,7 @@ def test_first_plans_cost_no_more_than_the_papers_algorithm(
 def test_plans_through_the_engine_entry_point_are_valid(rules: RuleSet, strategy: str) -> None:
     sc = generate(8, 8, 30, 6, 1) if strategy == "dfs" else generate(5, 5, 10, 3, 1)
     p = problem(sc)
-    res = plan(p.task, strategy, time_limit=30, policy=RulePolicy(rules))
+    res = plan(p.task, strategy, time_limit=None, policy=RulePolicy(rules))
     assert res.status is Status.SOLVED
     assert valid_cost(p, res.plan) == res.cost
 

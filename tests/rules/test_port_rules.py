@@ -32,7 +32,7 @@ RULES = load_rules(ROOT / "domains" / "port.rules", DOMAIN)
 def solve_with_rules(sc: PortScenario) -> tuple[int, int, list[tuple[str, tuple[str, ...]]]]:
     """(first plan's cost, final cost, plan) of the rule-guided engine."""
     task = task_from_data(DOMAIN, sc.problem())
-    res = plan(task, "dfs", 60, policy=RulePolicy(RULES))
+    res = plan(task, "dfs", None, policy=RulePolicy(RULES))
     assert res.status is Status.SOLVED, sc.name
     assert res.first_cost is not None and res.cost is not None
     return res.first_cost, res.cost, [(a.name, tuple(a.args)) for a in res.plan]
@@ -64,7 +64,7 @@ def test_lifted_first_plan_is_min_max_relocations(cls: str, k: int) -> None:
     """The lifted engine plays the same rules without grounding (10x10: 100 containers)."""
     stacks = caserta(cls, k)
     sc = brp_scenario(stacks, f"{cls}-{k}")
-    res = plan_lifted(task_from_data(DOMAIN, sc.problem()), RULES, 60)
+    res = plan_lifted(task_from_data(DOMAIN, sc.problem()), RULES)
     assert res.status == "solved" and res.valid, res.message
     states, cost = sc.replay([(a.name, tuple(a.args)) for a in res.plan])
     assert sc.goal_reached(states[-1])
@@ -223,7 +223,7 @@ def test_lower_bound_stays_at_or_below_the_optimum(name: str, best: int) -> None
     task = load([str(PORT_CASES / f"{name}.yaml")]).task
     lp = LiftedPlanner(task, RULES)
     assert lp.lower_bound is not None and (lp.estimate(lp.lower_bound) or 0) <= best
-    res = plan_lifted_anytime(task, RULES, 30)
+    res = plan_lifted_anytime(task, RULES, float("inf"), max_nodes=5_000)  # exhausted at 68
     assert res.status == "solved" and res.cost == best and res.search["exhausted"]
 
 
@@ -245,9 +245,10 @@ def test_lower_bound_never_exceeds_fd_optimum_on_tiny_ports() -> None:
             data = sc.problem()
             task = task_from_data(DOMAIN, data)
             out = plan(Problem(DOMAIN, task, data, sc),
-                       PlanOptions(planner="fd-opt", time_limit=60, validate=False))
-            if out.status != "solved":
+                       PlanOptions(planner="fd-opt", time_limit=600, validate=False))
+            if out.status == "unsolvable":
                 continue
+            assert out.status == "solved", (restricted, seed, out.message)  # not out of time
             _, optimum = sc.replay([(a.name, tuple(a.args)) for a in out.plan])
             lp = LiftedPlanner(task, RULES)
             assert lp.lower_bound is not None
@@ -277,7 +278,7 @@ def test_lifted_plans_general_ports(case: tuple[int, ...]) -> None:
                        in_port=int(in_port), on_ship=int(on_ship), large=int(large),
                        returns=int(returns), retrievals=int(retrievals),
                        cost=CostModel(str(cost)), restricted=bool(restricted))
-    res = plan_lifted(task_from_data(DOMAIN, sc.problem()), RULES, 30)
+    res = plan_lifted(task_from_data(DOMAIN, sc.problem()), RULES)
     assert res.status == "solved" and res.valid, res.message
     states, _ = sc.replay([(a.name, tuple(a.args)) for a in res.plan])
     assert sc.goal_reached(states[-1])
