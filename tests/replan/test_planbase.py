@@ -7,7 +7,6 @@ import hashlib
 import os
 import signal
 import sqlite3
-import statistics
 import subprocess
 import sys
 import time
@@ -196,14 +195,21 @@ def test_nearest_scales_to_ten_thousand_states(tmp_path: Path) -> None:
         assert pb.stats()["states"] == len(distinct) > 9_900
         queries = random_walk(rng, 21)
         pb.nearest("mixed_pieces", "g8x8", queries[0], hamming, 64.0)  # loads the key index
-        times = []
+        index = pb._indexes[("mixed_pieces", "g8x8")]
+        compared: list[str] = []
+
+        def distance(a: str, b: str) -> float:
+            compared.append(b)
+            return hamming(a, b)
+
         for q in queries[1:]:
-            t0 = time.perf_counter()
-            got = pb.nearest("mixed_pieces", "g8x8", q, hamming, 64.0, limit=3)
-            times.append(time.perf_counter() - t0)
+            compared.clear()
+            got = pb.nearest("mixed_pieces", "g8x8", q, distance, 64.0, limit=3)
             assert len(got) == 3 and got[0].distance <= got[2].distance
-        # A few ms on an idle machine; the bound leaves room for a loaded one.
-        assert statistics.median(times) < 0.05, times
+            # the caller's distance on the prefilter's 64 keys only, not on all 10,000
+            assert 3 <= len(compared) <= 64
+        assert pb._indexes[("mixed_pieces", "g8x8")] is index  # read once, not per query
+        # Its time (a few ms a query) is not asserted: no bench measures it yet.
 
 
 # ---- learned values and outcomes --------------------------------------------------------------
@@ -358,10 +364,10 @@ def test_closed_and_locked(tmp_path: Path) -> None:
     pb = PlanBase(db, timeout_s=0.2)
     other = sqlite3.connect(db, isolation_level=None)
     other.execute("BEGIN IMMEDIATE")  # another process holding the write lock too long
-    t0 = time.monotonic()
-    with pytest.raises(PlanBaseError, match="locked"):
+    # it waits its own timeout_s (SQLite's busy timeout), not the default 10 s
+    assert pb._conn.execute("PRAGMA busy_timeout").fetchone()[0] == 200
+    with pytest.raises(PlanBaseError, match=r"locked by another process for over 0\.2 s"):
         pb.store_path("d", "g", [("s", [], 0.0)])
-    assert time.monotonic() - t0 < 5
     assert pb.lookup("d", "g", "s") is None  # readers are not blocked in WAL mode
     other.execute("ROLLBACK")
     other.close()
@@ -394,7 +400,6 @@ print("done", flush=True)
 def test_two_concurrent_writers_lose_nothing(tmp_path: Path) -> None:
     db = tmp_path / "new" / "plans.sqlite"
     n = 60
-    t0 = time.monotonic()
     procs = [run_child(WRITER, str(db), tag, str(n)) for tag in "ab"]
     for p in procs:  # both are started (imports done or not) before either may write
         assert p.stdin is not None
@@ -419,7 +424,6 @@ def test_two_concurrent_writers_lose_nothing(tmp_path: Path) -> None:
         assert s["states"] == 2 * n * 5 + n and s["problems"] == 3
         assert s["outcomes"] == 2 * n
         assert sorted(r["policy"] for r in pb.outcomes()) == ["a"] * n + ["b"] * n
-    assert time.monotonic() - t0 < 30
 
 
 OPENER = """

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
@@ -326,7 +325,10 @@ def test_the_trace_is_capped(tmp_path: Path) -> None:
 
 
 class _Dist(Mapping[tuple[str, tuple[str, ...]], float]):
+    lookups = 0
+
     def __getitem__(self, key: tuple[str, tuple[str, ...]]) -> float:
+        self.lookups += 1
         (_, ra, ca), (_, rb, cb) = (k.split("-") for k in key[1])
         if key[1][0] == key[1][1]:
             raise KeyError(key)
@@ -339,7 +341,9 @@ class _Dist(Mapping[tuple[str, tuple[str, ...]], float]):
         return 0
 
 
-def test_joins_follow_facts_not_objects_on_a_200x200_board() -> None:
+def test_joins_follow_facts_not_objects_on_a_200x200_board(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     """The nearest-block rule over 100 goals on 40,000 cells and 10,000 blocks: joining on
     (on ?l ?b) touches a letter's blocks; enumerating cells would take minutes."""
     n, letters = 200, "abcdefghijkl"
@@ -351,8 +355,9 @@ def test_joins_follow_facts_not_objects_on_a_200x200_board() -> None:
     objects: dict[str, str | None] = {c: "cell" for c in cells}
     objects.update({x: "letter" for x in letters})
     domain = task_from_up(__import__("vgp.pddl", fromlist=["x"]).parse_domain(MIXED))
+    dist = _Dist()
     task = Task("big", "mixed_pieces", domain.operators, objects, domain.type_parents,
-                frozenset(facts), tuple(goal), (), _Dist(), True)
+                frozenset(facts), tuple(goal), (), dist, True)
     all_facts = facts + goal
     gt = GroundTask(task, all_facts, {a: i for i, a in enumerate(all_facts)}, [],
                     frozenset(range(len(facts))), frozenset(range(len(facts), len(all_facts))),
@@ -360,11 +365,15 @@ def test_joins_follow_facts_not_objects_on_a_200x200_board() -> None:
     rules = load_rules(HERE.parent.parent / "domains/mixed_pieces.rules", MIXED)
     policy = RulePolicy(rules)
     candidates = list(range(len(facts), len(facts) + 100))
-    start = time.monotonic()
+    enumerated: list[str | None] = []  # the types whose objects the decision runs through
+    objects_of = Task.objects_of
+    monkeypatch.setattr(Task, "objects_of",
+                        lambda self, t: enumerated.append(t) or objects_of(self, t))
     kept = policy.decide(Choice.GOAL, Context(gt, gt.init, None), None, candidates)
-    elapsed = time.monotonic() - start
     assert kept == [len(facts)]  # (on a c-0-1): block a at c-0-0 under the arm, one cell off
-    assert elapsed < 3.0, elapsed
+    # the work, not its time (1.3 s at load 8 on 2 cores): no cell enumerated, and fewer
+    # distances looked up than there are cells (10,008 here)
+    assert "cell" not in enumerated and dist.lookups < len(cells), (enumerated, dist.lookups)
 
 
 def test_a_shared_key_prefix_does_not_hide_defined_keys(

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import cv2
 import numpy as np
 import pytest
@@ -169,16 +167,8 @@ def test_rectify_then_read(rec: LetterRecogniser) -> None:
     assert [[c.letter for c in row] for row in board] == [["A", "X", None], [None, "V", "Y"]]
 
 
-def test_frame_time(rec: LetterRecogniser) -> None:
-    rng = np.random.default_rng(9)
-    grid, _ = random_board(rng, 8, 8)
-    img = render_board(grid, rng, cell_px=50)
-    best = float("inf")
-    for _ in range(15):
-        t0 = time.perf_counter()
-        rec.read_board(img, 8, 8)
-        best = min(best, time.perf_counter() - t0)
-    assert best < 0.015, f"{best * 1e3:.1f} ms per 64-cell frame"
+# The time per 64-cell frame (issue target: under 15 ms) is measured by
+# bench/vision_letters.py ("ms per 64-cell frame"), not here: a test does not time the machine.
 
 
 def test_face_texture() -> None:
