@@ -19,7 +19,7 @@ up.get_environment().credits_stream = None
 ROOT = Path(__file__).resolve().parent.parent
 CASERTA = ROOT / "benchmarks" / "caserta"
 FIRST = CASERTA / "3x3" / "data3-3-1.dat"
-FD_TIMEOUT = 20  # [s] per Fast Downward call
+FD_TIMEOUT = 600  # [s] per Fast Downward call: a safety net (up to 5 s at load 6 on 2 cores)
 
 
 @pytest.fixture(autouse=True)

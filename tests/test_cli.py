@@ -173,7 +173,8 @@ def test_readme_scenarios_solve(capsys: pytest.CaptureFixture[str], tmp_path: Pa
     blocks = re.findall(r"```yaml\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
     assert len(blocks) >= 2
     for k, text in enumerate(blocks):
-        assert run(capsys, "solve", str(write(tmp_path / f"r{k}.yaml", text)))[0] == 0
+        path = str(write(tmp_path / f"r{k}.yaml", text))
+        assert run(capsys, "solve", path, "--time-limit", "600")[0] == 0  # a safety net
 
 
 def test_domain_rules_load_by_default_and_can_be_switched_off(
@@ -241,14 +242,17 @@ def test_a_lifted_descent_that_gives_up_proves_nothing(
     import vgp.gps.lifted_solve as lifted_solve
 
     port = str(ROOT / "tests/data/port/lifted_descent_gives_up.yaml")
-    code, out, _ = run(capsys, "solve", port, "--strategy", "lifted", "--json")
+    # the limits are safety nets: the descent gives up by itself (in about a second), the
+    # ground search then plans (9 s at load 8 on 2 cores)
+    code, out, _ = run(capsys, "solve", port, "--strategy", "lifted", "--json",
+                       "--time-limit", "600")
     d = json.loads(out)
     assert code == 1 and d["status"] == "gave-up"  # not "unsolvable": a plan exists
     assert "no applicable action" in d["message"]
     # where vgp itself chose the lifted engine (a task it deems too large to ground), the
     # ground search takes over with the time left
     monkeypatch.setattr(lifted_solve, "LIFTED_ABOVE", 0)
-    code, out, _ = run(capsys, "solve", port, "--json", "--time-limit", "20")
+    code, out, _ = run(capsys, "solve", port, "--json", "--time-limit", "600")
     d = json.loads(out)
     assert code == 0 and d["status"] == "solved" and d["valid"]
     assert d["strategy"] == "dfs" and "no applicable action" in d["lifted"]
@@ -281,10 +285,13 @@ def test_anytime_keeps_the_plain_plan_when_the_search_finds_none(
 
     bay = tmp_path / "bay.yaml"
     run(capsys, "import-brp", str(ROOT / "benchmarks/caserta/3x3/data3-3-9.dat"), "-o", str(bay))
-    _, out, _ = run(capsys, "solve", str(bay), "--json")
+    # safety nets (8 s at load 8 on 2 cores): the plain plan is the ground engine's, not a
+    # lifted rescue from a clock that ran out
+    _, out, _ = run(capsys, "solve", str(bay), "--json", "--time-limit", "600")
     plain = json.loads(out)
     monkeypatch.setattr(lifted, "branch_and_bound", no_plan)
-    code, out, _ = run(capsys, "solve", str(bay), "--anytime-budget", "50", "--json")
+    code, out, _ = run(capsys, "solve", str(bay), "--anytime-budget", "50", "--json",
+                       "--time-limit", "600")
     d = json.loads(out)
     assert code == 0 and d["status"] == "solved" and d["valid"]
     assert (d["plan"], d["cost"], d["strategy"]) == (plain["plan"], plain["cost"], "dfs")

@@ -28,7 +28,10 @@ KNOWN_HARD = {("depot", "pfile5.pddl")}
 ])
 def test_ipc_problem_solves_and_validates(domain: str, problem: str) -> None:
     d = IPC / domain
-    out = plan(load([str(d / "domain.pddl"), str(d / problem)]), PlanOptions(time_limit=60))
+    # A safety net, not what decides: depot pfile4 takes up to 60 s on a loaded 2-core machine
+    # (the known-hard one keeps the limit it fails within; its xfail does not depend on it).
+    limit = 60 if (domain, problem) in KNOWN_HARD else 600
+    out = plan(load([str(d / "domain.pddl"), str(d / problem)]), PlanOptions(time_limit=limit))
     assert out.status == "solved", out.message
     assert out.valid and out.verdict is not None and out.verdict.valid
     assert out.cost == len(out.plan)  # unit costs: the validator's metric is the plan length

@@ -61,7 +61,7 @@ def test_validator_rejects_illegal_states(tmp_path: Path, plan: str, step: int, 
 @pytest.mark.parametrize("path", sorted((ROOT / "problems").glob("*/*.yaml")),
                          ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_every_shipped_scenario_solves_and_validates(path: Path) -> None:
-    out = plan(load([str(path)]), PlanOptions(time_limit=60))
+    out = plan(load([str(path)]), PlanOptions(time_limit=600))  # a safety net: 6 s loaded
     assert out.status == "solved" and out.valid, (path, out.message)
 
 

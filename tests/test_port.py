@@ -34,7 +34,7 @@ up.get_environment().credits_stream = None
 ROOT = Path(__file__).resolve().parent.parent
 DOMAIN = ROOT / "domains" / "port.pddl"
 SMALL = ROOT / "problems" / "port" / "small.yaml"
-FD_TIMEOUT = 20  # [s] per Fast Downward call, so no test hangs
+FD_TIMEOUT = 600  # [s] per Fast Downward call, so no test hangs (up to 16 s at load 6)
 
 
 @pytest.fixture(autouse=True)

@@ -26,7 +26,7 @@ with S.PlanValidator(name="sequential_plan_validator") as v:
 def test_oneshot_planner_by_name_after_import() -> None:
     # A fresh interpreter: registration must not depend on import order in this process.
     out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True,
-                         timeout=120, check=True).stdout.split()
+                         timeout=600, check=True).stdout.split()
     assert out == ["SOLVED_SATISFICING", "21", "VALID"] or (
         out[0] == "SOLVED_SATISFICING" and out[-1] == "VALID"
     )

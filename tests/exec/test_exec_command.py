@@ -166,7 +166,7 @@ def test_port_scenario_with_a_large_container(
 def test_port_planned_by_gps(
     port_files: tuple[Path, Path], capsys: pytest.CaptureFixture[str]
 ) -> None:
-    code, out, err = run([str(port_files[0]), "--json", "--time-limit", "60"], capsys)
+    code, out, err = run([str(port_files[0]), "--json", "--time-limit", "600"], capsys)
     assert code == 0, err
     d = json.loads(out)
     assert d["planner"]["source"] == "gps" and d["planner"]["status"] == "solved"

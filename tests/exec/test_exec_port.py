@@ -263,7 +263,7 @@ def test_brp_instance_executes_to_the_goal(tmp_path: Path) -> None:
     brp = brp_scenario([[3, 7, 1], [2, 6, 5], [8, 9, 4]], "data3-3-1")
     path = tmp_path / "brp.yaml"
     path.write_text(port_scenario_to_yaml(brp), encoding="utf-8")
-    outcome = plan(load([str(path)]), PlanOptions(time_limit=60))
+    outcome = plan(load([str(path)]), PlanOptions(time_limit=600))
     assert outcome.status == "solved"
     report = execute_port_plan(brp, outcome.plan)
     assert report.completed and report.goal_reached, [s.message for s in report.steps]

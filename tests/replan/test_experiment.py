@@ -47,8 +47,11 @@ def test_experiment_json_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[
 def test_experiment_is_reproducible_in_travel(capsys: pytest.CaptureFixture[str]) -> None:
     runs = []
     for _ in range(2):
+        # --time-limit: a safety net (a port plan takes 2 s at load 8 on 2 cores), so that
+        # no plan is cut by the clock in one run and not in the other
         assert main(["experiment", "--episodes", "2", "--symbolic", "--domain", "port",
-                     "--policies", "replan,repair", "--events", "0.3", "--json"]) == 0
+                     "--policies", "replan,repair", "--events", "0.3", "--json",
+                     "--time-limit", "600"]) == 0
         runs.append(json.loads(capsys.readouterr().out))
     for policy in ("replan", "repair"):
         assert runs[0][policy]["travel_mm"] == runs[1][policy]["travel_mm"]

@@ -68,7 +68,8 @@ def test_port_episode_recovers_from_misplacements() -> None:
     schedule = Schedule(ad.domain, [Disturbance(1, "misplace"), Disturbance(3, "misplace")],
                         seed=1)
     world = SymbolicWorld(ad, schedule)
-    r = run_episode(ad, world, Replanner(ad, "oracle"))
+    # no clock on the planner: its first plan grounds the port (2.7 s at load 8 on 2 cores)
+    r = run_episode(ad, world, Replanner(ad, "oracle", time_limit=None))
     assert r.success and r.final_state_matches_goal, r.reason
     assert len(world.events) == 2 and sum(r.replans.values()) >= 1
 
