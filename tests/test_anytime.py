@@ -34,6 +34,9 @@ from vgp.rules import RulePolicy, RuleSet, load_rules
 
 ROOT = Path(__file__).resolve().parent.parent
 DOMAIN = ROOT / "domains/mixed_pieces.pddl"
+# The time limit of a budgeted run: a safety net, never what ends it (the budget does, so the
+# plan is the same on any machine under any load).
+SAFETY_NET_S = 600.0
 
 
 @pytest.fixture(scope="module")
@@ -112,7 +115,8 @@ def test_anytime_reaches_the_optimum_on_a_small_board(rules: RuleSet) -> None:
     # (bench/data/mixed_small_optima.tsv); the paper's greedy and the rules' first plan pay 828.
     sc = generate(3, 3, 4, 3, 100)
     task = task_from_data(DOMAIN, sc.problem())
-    res = plan(task, "dfs", 30, policy=RulePolicy(rules), anytime=True, anytime_budget=30_000)
+    res = plan(task, "dfs", SAFETY_NET_S, policy=RulePolicy(rules), anytime=True,
+               anytime_budget=30_000)
     assert res.status is Status.SOLVED and res.first_cost is not None
     assert res.first_cost > 554
     assert res.cost == 554
@@ -180,7 +184,7 @@ def test_nothing_to_improve_on_an_empty_or_one_move_plan() -> None:
 
 def test_engine_anytime_same_budget_same_plan(rules: RuleSet) -> None:
     task = task_from_data(DOMAIN, generate(5, 5, 10, 4, 9).problem())
-    runs = [plan(task, "dfs", 60, policy=RulePolicy(rules), anytime=True,
+    runs = [plan(task, "dfs", SAFETY_NET_S, policy=RulePolicy(rules), anytime=True,
                  anytime_budget=8_000) for _ in range(2)]
     assert runs[0].plan == runs[1].plan
     assert runs[0].decisions["anytime-rewrites"] >= 8_000  # the budget, not the clock, ended it
@@ -326,3 +330,29 @@ def test_anytime_starts_from_the_plain_plan(rules: RuleSet, seed: int) -> None:
     assert plain.cost is not None and runs[0].cost is not None
     assert runs[0].extra["first_cost"] == plain.extra["first_cost"]
     assert runs[0].cost <= plain.cost and runs[0].plan == runs[1].plan
+
+
+def test_engine_anytime_starts_from_the_plain_plan(
+    rules: RuleSet, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The engine's anytime improves the plan the same call without it gives (its lifted first
+    plan against the clock, before grounding, went with the one planning path, f83bfc7; there,
+    where grounding runs out, the lifted descent's plan is the answer:
+    tests/test_cli.py::test_rules_plan_where_grounding_runs_out_of_time)."""
+    from vgp.gps import engine
+
+    task = board(7, 18, 5, 41)[0].task
+    plain = plan(task, "dfs", SAFETY_NET_S, policy=RulePolicy(rules))
+    out = plan(task, "dfs", SAFETY_NET_S, policy=RulePolicy(rules), anytime=True,
+               anytime_budget=2_000)
+    assert plain.status is out.status is Status.SOLVED
+    assert out.first_cost == plain.first_cost
+    assert out.cost is not None and plain.cost is not None and out.cost <= plain.cost
+
+    def no_time(*args: object, **kwargs: object) -> GroundTask:
+        raise TimeoutError("grounding")
+
+    monkeypatch.setattr(engine, "ground", no_time)
+    out = plan(task, "dfs", SAFETY_NET_S, policy=RulePolicy(rules), anytime=True,
+               anytime_budget=2_000)
+    assert out.status is Status.TIMEOUT and not out.plan

@@ -44,7 +44,7 @@ with S.AnytimePlanner(name="vgp") as planner:
 def test_planners_by_name_after_import() -> None:
     # A fresh interpreter: registration must not depend on import order in this process.
     out = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True,
-                         timeout=120, check=True).stdout.split()
+                         timeout=600, check=True).stdout.split()
     assert out[0] == "SOLVED_SATISFICING" and out[2:] == ["VALID", "vgp"]
 
 
