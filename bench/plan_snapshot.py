@@ -52,6 +52,10 @@ exits 1 if there is any difference (0 otherwise); ``--ignore F1,F2`` leaves fiel
 the comparison (say ``nodes,decisions,generated`` where a restructuring may legitimately
 search differently but must plan the same). A record flagged ``limit_hit`` on either side is
 marked ``[load-dependent]``: its difference may be the machine's, not the code's.
+
+Whether a result follows string hashing rather than the code: two snapshots of the same
+code with ``--hash-seed 1`` and ``--hash-seed 2`` (``--only``/``--configs`` to keep it short),
+then ``--diff``.
 """
 
 from __future__ import annotations
@@ -377,7 +381,8 @@ def snapshot(args: argparse.Namespace) -> int:
         sys.exit(f"unknown configurations: {', '.join(sorted(unknown))}")
     meta: dict[str, Any] = {
         "vgp": vgp, "root": str(root), "commit": _commit(root), "time_limit": args.time_limit,
-        "jobs": args.jobs, "started": time.strftime("%Y-%m-%d %H:%M:%S %z"),
+        "jobs": args.jobs, "hash_seed": args.hash_seed,
+        "started": time.strftime("%Y-%m-%d %H:%M:%S %z"),
         "uptime_before": _uptime(), "argv": sys.argv,
     }
     with tempfile.TemporaryDirectory(prefix="vgp-snapshot-") as tmpname:
@@ -385,6 +390,8 @@ def snapshot(args: argparse.Namespace) -> int:
         env = dict(os.environ)
         env["VGP_DATA_DIR"] = str(tmp / "data")  # nothing learned leaks in from the user's
         env.setdefault("MUJOCO_GL", "egl")
+        if args.hash_seed is not None:
+            env["PYTHONHASHSEED"] = str(args.hash_seed)
         (tmp / "db").mkdir()
         t_start = time.monotonic()
         todo = [i for i in inputs(root, tmp) if not args.only or re.search(args.only, i.id)]
@@ -540,6 +547,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--only", metavar="REGEX", help="only the inputs whose id matches")
     p.add_argument("--configs", help=f"comma-separated subset of {','.join(CONFIGS)}")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--hash-seed", type=int, metavar="N",
+                   help="PYTHONHASHSEED for every vgp run (default: Python's own, a new one "
+                   "per run): two snapshots with different N show whether a plan follows "
+                   "string hashing")
     p.add_argument("--diff", nargs=2, metavar=("A.jsonl", "B.jsonl"),
                    help="compare two snapshots: print what differs, exit 1 if anything does")
     p.add_argument("--ignore", default="", help="with --diff: fields to leave out, f1,f2")
