@@ -44,7 +44,8 @@ ending in ``_s`` or naming a time, a wall or a date is left out, and so is ``mes
 time, as the JSON reports it, of at least 90% of the limit, or killed): such a result
 depends on the machine's load, and the summary and ``--diff`` flag it. No time is written
 to the records; the wall time of every run, the commit, ``uptime`` before and after and the
-runs that hit the limit go to ``OUT.meta.json`` beside it.
+runs that hit the limit go to ``OUT.meta.json`` beside it (``OUT.partial``: the records
+so far, while it runs).
 
 Comparing two snapshots: ``--diff A.jsonl B.jsonl`` prints every record that differs
 (``-`` A's, ``+`` B's, then the fields that changed), every record found in one only, and
@@ -406,6 +407,9 @@ def snapshot(args: argparse.Namespace) -> int:
                 print(f"{inp.id}: could not be made: {err}", file=sys.stderr)
                 continue
             runs += runs_for(inp, configs, root, tmp, args.time_limit)
+        out_path.parent.mkdir(parents=True, exist_ok=True)
+        partial = Path(str(out_path) + ".partial")
+        partial.write_text("".join(json.dumps(r) + "\n" for r in records), encoding="utf-8")
         walls: dict[str, float] = {}
         tails: dict[str, str] = {}
         plans: dict[str, str] = {}
@@ -420,6 +424,8 @@ def snapshot(args: argparse.Namespace) -> int:
                 if res.plan_text and res.record.get("plan_sha1"):
                     plans[res.record["plan_sha1"]] = res.plan_text
                 records.append(res.record)
+                with partial.open("a", encoding="utf-8") as f:  # a long run's work survives
+                    f.write(json.dumps(res.record) + "\n")
                 if not args.quiet:
                     rec = res.record
                     print(f"[{n}/{len(runs)}] {key}: {rec['status']} "
@@ -434,10 +440,10 @@ def snapshot(args: argparse.Namespace) -> int:
     meta["limit_hits"] = [f"{r['id']} {r['config']}" for r in records if r.get("limit_hit")]
     meta["wall_per_run_s"] = walls
     meta["stderr_of_failed_runs"] = tails
-    out_path.parent.mkdir(parents=True, exist_ok=True)
     with out_path.open("w", encoding="utf-8") as f:
         for rec in records:
-            f.write(json.dumps(rec, sort_keys=False) + "\n")
+            f.write(json.dumps(rec) + "\n")
+    partial.unlink()
     Path(str(out_path) + ".meta.json").write_text(json.dumps(meta, indent=1) + "\n",
                                                   encoding="utf-8")
     plans_dir.mkdir(parents=True, exist_ok=True)
