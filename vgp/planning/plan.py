@@ -32,7 +32,6 @@ from vgp.errors import PlanningError
 from vgp.gps.engine import improve_plan
 from vgp.gps.engine import plan as search
 from vgp.gps.ground import GroundTask
-from vgp.gps.grounding_size import prefer_lifted
 from vgp.gps.search import SearchResult
 from vgp.gps.task import gc_paused
 from vgp.planning import lifted
@@ -93,7 +92,8 @@ def _plan_gps(problem: Problem, options: PlanOptions, session: PlanningSession,
     rules = session.rule_set(options.rules, problem.domain_path)
     policy = session.policy(rules, options.trace) if rules is not None else None
     strategy = options.strategy or ("dfs" if rules is not None else "gbfs")
-    chosen = options.strategy is None and rules is not None and prefer_lifted(problem.task)
+    chosen = (options.strategy is None and rules is not None
+              and session.prefer_lifted(problem.task))
     if strategy == "lifted" or chosen:
         found = _Found(lifted.descend(problem, rules, _left(deadline)))
         if chosen and not found.outcome.solved and _left(deadline, 0.0) > 0:

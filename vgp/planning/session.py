@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from vgp.gps.ground import GroundTask, ground, reachable_facts, rebase
+from vgp.gps.grounding_size import prefer_lifted
 from vgp.gps.task import Task
 from vgp.planning.options import RulesChoice
 from vgp.rules import RulePolicy, load_rules, rules_for_domain
@@ -30,6 +31,7 @@ class PlanningSession:
         self._policies: dict[tuple[int, bool], RulePolicy] = {}
         # (objects, static facts) -> groundings with their reachable facts, newest last
         self._groundings: dict[Any, list[tuple[GroundTask, frozenset[int]]]] = {}
+        self._too_big: dict[Any, bool] = {}
         self.reused = 0  # groundings reused from the cache
         self.grounded = 0  # groundings made afresh
 
@@ -69,13 +71,24 @@ class PlanningSession:
             got.trace.clear()
         return got
 
+    def prefer_lifted(self, task: Task) -> bool:
+        """Whether grounding ``task`` is estimated too large: once per objects and static
+        facts while groundings are cached (the replanner asks at every call; the estimate's
+        reachability pass is not free)."""
+        if not self.cache_groundings:
+            return prefer_lifted(task)
+        key = _task_key(task)
+        if key not in self._too_big:
+            if len(self._too_big) >= 8 * self.cache_size:
+                self._too_big.pop(next(iter(self._too_big)))
+            self._too_big[key] = prefer_lifted(task)
+        return self._too_big[key]
+
     def ground(self, task: Task, deadline: float | None = None) -> GroundTask:
         """``task`` grounded, from the cache when a cached grounding covers it."""
         if not self.cache_groundings:
             return ground(task, deadline=deadline)
-        statics = task.static_predicates()
-        key = (tuple(sorted(task.objects.items(), key=lambda kv: kv[0])),
-               frozenset(a for a in task.init if a[0] in statics))
+        key = _task_key(task)
         entries = self._groundings.get(key, [])
         for gt, reachable in reversed(entries):
             got = rebase(gt, task, reachable)
@@ -97,3 +110,10 @@ class PlanningSession:
         if len(self._groundings) > self.cache_size:
             self._groundings.pop(next(iter(self._groundings)))
         return gt
+
+
+def _task_key(task: Task) -> Any:
+    """What a grounding depends on besides the initial state: objects and static facts."""
+    statics = task.static_predicates()
+    return (tuple(sorted(task.objects.items(), key=lambda kv: kv[0])),
+            frozenset(a for a in task.init if a[0] in statics))
