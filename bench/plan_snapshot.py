@@ -45,7 +45,7 @@ time, as the JSON reports it, of at least 90% of the limit, or killed): such a r
 depends on the machine's load, and the summary and ``--diff`` flag it. No time is written
 to the records; the wall time of every run, the commit, ``uptime`` before and after and the
 runs that hit the limit go to ``OUT.meta.json`` beside it (``OUT.partial``: the records
-so far, while it runs).
+so far, while it runs; ``--resume`` takes up a stopped snapshot from there).
 
 Comparing two snapshots: ``--diff A.jsonl B.jsonl`` prints every record that differs
 (``-`` A's, ``+`` B's, then the fields that changed), every record found in one only, and
@@ -305,7 +305,10 @@ def execute(run: Run, vgp: str, root: Path, env: dict[str, str]) -> Result:
             data = parsed
             break
     plan_text = None
-    if data is None:
+    if code is not None and code < 0:  # a signal from outside: no result, to be re-run
+        rec["status"] = "killed"
+        rec["signal"] = -code
+    elif data is None:
         rec["status"] = "killed" if killed else "error"
     elif run.config in SOLVE_ARGS:
         plan = [str(a) for a in data.get("plan") or []]
@@ -409,7 +412,20 @@ def snapshot(args: argparse.Namespace) -> int:
             runs += runs_for(inp, configs, root, tmp, args.time_limit)
         out_path.parent.mkdir(parents=True, exist_ok=True)
         partial = Path(str(out_path) + ".partial")
-        partial.write_text("".join(json.dumps(r) + "\n" for r in records), encoding="utf-8")
+        done: dict[tuple[str, str], dict[str, Any]] = {}
+        if args.resume and partial.exists():  # what a stopped snapshot had, but no failures
+            for line in partial.read_text(encoding="utf-8").splitlines():
+                rec = json.loads(line) if line.strip() else None
+                if rec and rec.get("status") not in ("error", "killed"):
+                    done[(rec["id"], rec["config"])] = rec
+        kept = [r for r in runs if (r.inp.id, r.config) not in done]
+        resumed = {(r.inp.id, r.config): done[(r.inp.id, r.config)] for r in runs
+                   if (r.inp.id, r.config) in done}
+        meta["resumed"] = len(resumed)
+        partial.write_text("".join(json.dumps(r) + "\n" for r in [*records, *resumed.values()]),
+                           encoding="utf-8")
+        order = {(r.inp.id, r.config): n for n, r in enumerate(runs)}
+        runs = kept
         walls: dict[str, float] = {}
         tails: dict[str, str] = {}
         plans: dict[str, str] = {}
@@ -433,6 +449,8 @@ def snapshot(args: argparse.Namespace) -> int:
                           f"len={rec.get('plan_length', rec.get('steps'))} {res.wall_s:.1f} s"
                           + (" LIMIT HIT" if rec["limit_hit"] else ""),
                           file=sys.stderr, flush=True)
+        records += resumed.values()
+        records.sort(key=lambda r: order.get((r["id"], r["config"]), -1))
         meta["wall_s"] = round(time.monotonic() - t_start, 1)
     meta["uptime_after"] = _uptime()
     meta["finished"] = time.strftime("%Y-%m-%d %H:%M:%S %z")
@@ -553,6 +571,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--only", metavar="REGEX", help="only the inputs whose id matches")
     p.add_argument("--configs", help=f"comma-separated subset of {','.join(CONFIGS)}")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the records of OUT.partial (a stopped snapshot's) that have a "
+                   "result, and run only the others")
     p.add_argument("--hash-seed", type=int, metavar="N",
                    help="PYTHONHASHSEED for every vgp run (default: Python's own, a new one "
                    "per run): two snapshots with different N show whether a plan follows "
