@@ -172,12 +172,15 @@ def test_the_time_limit_holds_inside_a_descent(monkeypatch: pytest.MonkeyPatch) 
     import itertools
     import types
 
-    import vgp.gps.lifted as lifted
+    import vgp.rules.lifted.descent as descent
+    import vgp.rules.lifted.formulas as formulas
 
     task = task_from_data(MIXED, generate(100, 100, 2000, 6, seed=1).problem())
     # a clock that advances one second per reading: the limit is 1000 readings on any machine
     ticks = itertools.count()
-    monkeypatch.setattr(lifted, "time", types.SimpleNamespace(monotonic=lambda: next(ticks)))
+    clock = types.SimpleNamespace(monotonic=lambda: next(ticks))
+    for module in (descent, formulas):  # both read the clock inside a descent
+        monkeypatch.setattr(module, "time", clock)
     got = plan_lifted(task, None, time_limit=1000)
     assert got.status == "timeout" and got.steps == 0
     assert next(ticks) <= 1005  # it ended at the first reading past the limit
