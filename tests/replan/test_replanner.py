@@ -92,11 +92,11 @@ def test_repair_branch_returns_to_the_expected_state(demo: MixedAdapter) -> None
 
 def test_repair_falls_back_to_replan_when_no_repair_exists() -> None:
     ad = PortAdapter(generate_port(1))
-    plan = ad.plan(ad.initial()).plan
+    plan = ad.plan(ad.initial(), time_limit=None).plan  # grounds the port: 3 s when loaded
     states, _ = ad.run(ad.initial(), plan)
     k = next(i for i, a in enumerate(plan) if a.name.startswith("retrieve"))
     expected, observed = states[k + 1], states[k]  # the retrieval did not happen
-    d = Replanner(ad, "repair").decide(observed, expected, plan[k + 1:], 1.0)
+    d = Replanner(ad, "repair", time_limit=None).decide(observed, expected, plan[k + 1:], 1.0)
     assert d.alternative == "replan" and "no repair" in d.why
     assert ad.reaches_goal(observed, d.plan) is not None
 
@@ -108,9 +108,10 @@ def test_planbase_exact_hit(demo: MixedAdapter, base: PlanBase) -> None:
     assert r.store(demo.run(observed, stored)[0], stored, "good") == len(stored)
     d = r.decide(observed, expected, rest, demo.dm(expected, observed))
     assert d.alternative == "planbase" and "exactly" in d.why and d.plan == stored
-    # The learned policy also works out a new plan; on a tie the plan base wins.
-    d2 = Replanner(demo, "learned", base, Learner.fresh(demo.domain, 0)).decide(
-        observed, expected, rest, 1.0)
+    # The learned policy also works out a new plan; on a tie the plan base wins. (No decision
+    # budget: under the 50 ms one, whether the new plan is worked out depends on the clock.)
+    d2 = Replanner(demo, "learned", base, Learner.fresh(demo.domain, 0),
+                   decision_budget_s=None).decide(observed, expected, rest, 1.0)
     assert d2.alternative == "planbase" and set(d2.considered) >= {"planbase", "replan"}
 
 
@@ -143,11 +144,15 @@ def test_oracle_takes_the_cheapest(demo: MixedAdapter) -> None:
 def test_learned_threshold_gates_the_repair(demo: MixedAdapter) -> None:
     expected, observed, rest = _disturbed(demo, 4)
     dm = demo.dm(expected, observed)
+    # No decision budget: under the 50 ms one, a slow new plan leaves the repair unplanned
+    # (test_the_learned_policy_keeps_to_its_decision_budget is that case, on any machine).
     low = Learner(demo.domain, thr=dm / 2)
-    d = Replanner(demo, "learned", None, low, seed=1).decide(observed, expected, rest, dm)
+    d = Replanner(demo, "learned", None, low, seed=1, decision_budget_s=None).decide(
+        observed, expected, rest, dm)
     assert "repair" not in d.considered or "exploring" in d.why
     high = Learner(demo.domain, thr=dm * 2)
-    d = Replanner(demo, "learned", None, high).decide(observed, expected, rest, dm)
+    d = Replanner(demo, "learned", None, high, decision_budget_s=None).decide(
+        observed, expected, rest, dm)
     assert {"repair", "replan"} <= set(d.considered)
     # Every alternative worked out is a sample for its cost line.
     assert high.samples("repair") == high.samples("replan") == 1
@@ -218,7 +223,7 @@ def test_replanned_plans_pass_the_validator(demo: MixedAdapter, tmp_path: Path) 
     expected, observed, rest = _disturbed(demo, 4)
     d = Replanner(demo, "repair").decide(observed, expected, rest, 1.0)
     ad = PortAdapter(generate_port(3))
-    plan = ad.plan(ad.initial()).plan
+    plan = ad.plan(ad.initial(), time_limit=None).plan
     states, _ = ad.run(ad.initial(), plan)
     moved = apply_moves(states[1], resolve(Disturbance(1, "misplace"), ad.scenario, states[1],
                                            random.Random(2)).moves)
@@ -231,11 +236,28 @@ def test_replanned_plans_pass_the_validator(demo: MixedAdapter, tmp_path: Path) 
         assert verdict.valid, verdict.describe()
 
 
-def test_improved_plan_is_handed_out_at_the_start(demo: MixedAdapter, base: PlanBase) -> None:
+def test_improved_plan_is_handed_out_at_the_start(
+    demo: MixedAdapter, base: PlanBase, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import vgp.planning
+    from vgp.planning import PlanOptions
+
     greedy = demo.plan(demo.initial())
     greedy_mm = demo.run(demo.initial(), greedy.plan)[1]
     r = Replanner(demo, "learned", base, Learner.fresh(demo.domain, 0))
-    assert r.improve(demo.initial(), 0.5)
+    # The improvement runs for the time it is given (vgp run --improve S): here a rewrite
+    # budget ends it, the time only a safety net (given 0.5 s, the first plan alone took up
+    # to 0.7 s on a loaded machine), so the plan filed is the same on any machine.
+    made: list[PlanOptions] = []
+
+    def budgeted(**options: object) -> PlanOptions:
+        made.append(PlanOptions(**options, anytime_budget=200))
+        return made[-1]
+
+    monkeypatch.setattr(vgp.planning, "PlanOptions", budgeted)
+    assert r.improve(demo.initial(), 600.0)
+    monkeypatch.undo()
+    assert [o.anytime_budget for o in made] == [200]  # the budget reached the planner
     first = r.initial_plan(demo.initial())
     assert "plan base" in first.message
     travel = demo.reaches_goal(demo.initial(), first.plan)
