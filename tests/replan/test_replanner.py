@@ -239,9 +239,8 @@ def test_replanned_plans_pass_the_validator(demo: MixedAdapter, tmp_path: Path) 
 def test_improved_plan_is_handed_out_at_the_start(
     demo: MixedAdapter, base: PlanBase, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import functools
-
     import vgp.planning
+    from vgp.planning import PlanOptions
 
     greedy = demo.plan(demo.initial())
     greedy_mm = demo.run(demo.initial(), greedy.plan)[1]
@@ -249,10 +248,16 @@ def test_improved_plan_is_handed_out_at_the_start(
     # The improvement runs for the time it is given (vgp run --improve S): here a rewrite
     # budget ends it, the time only a safety net (given 0.5 s, the first plan alone took up
     # to 0.7 s on a loaded machine), so the plan filed is the same on any machine.
-    monkeypatch.setattr(vgp.planning, "PlanOptions",
-                        functools.partial(vgp.planning.PlanOptions, anytime_budget=200))
+    made: list[PlanOptions] = []
+
+    def budgeted(**options: object) -> PlanOptions:
+        made.append(PlanOptions(**options, anytime_budget=200))
+        return made[-1]
+
+    monkeypatch.setattr(vgp.planning, "PlanOptions", budgeted)
     assert r.improve(demo.initial(), 600.0)
     monkeypatch.undo()
+    assert [o.anytime_budget for o in made] == [200]  # the budget reached the planner
     first = r.initial_plan(demo.initial())
     assert "plan base" in first.message
     travel = demo.reaches_goal(demo.initial(), first.plan)
