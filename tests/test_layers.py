@@ -14,7 +14,7 @@ import pytest
 
 VGP = Path(__file__).resolve().parents[1] / "vgp"
 
-BASE = {"vgp.errors", "vgp.model", "vgp.pddl"}
+BASE = {"vgp.errors", "vgp.files", "vgp.model", "vgp.pddl"}
 ENGINE = BASE | {"vgp.gps"}
 RULES = ENGINE | {"vgp.rules"}
 PLANNING = RULES | {"vgp.planning"}
@@ -22,10 +22,11 @@ WORLD = BASE | {"vgp.world"}
 # What each part may import of vgp (a part imports itself freely).
 ALLOWED: dict[str, set[str]] = {
     "vgp.errors": set(),
+    "vgp.files": {"vgp.errors"},
     "vgp.up_registration": set(),
     "vgp": {"vgp.errors", "vgp.up_registration"},
-    "vgp.model": {"vgp.errors", "vgp.model"},
-    "vgp.pddl": {"vgp.errors"},
+    "vgp.model": {"vgp.errors", "vgp.files", "vgp.model"},
+    "vgp.pddl": {"vgp.errors", "vgp.files"},
     "vgp.gps": ENGINE,
     "vgp.rules": RULES,
     "vgp.planning": PLANNING,

@@ -37,15 +37,3 @@ class InputError(VgpError):
 class PlanningError(VgpError):
     """The planner was asked something it cannot do (unsupported PDDL feature, ...)."""
 
-
-def read_text(path: str | Path) -> str:
-    """A UTF-8 text file's contents; a missing or unreadable file is an :class:`InputError`."""
-    p = Path(path)
-    try:
-        return p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("no such file", p) from None
-    except IsADirectoryError:
-        raise InputError("is a directory, not a file", p) from None
-    except (OSError, UnicodeDecodeError) as e:
-        raise InputError(f"cannot read file: {e}", p) from None

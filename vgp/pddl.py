@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import re
 import warnings
 from functools import cache
@@ -10,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from vgp.errors import InputError
+from vgp.files import read_text
 
 _POS_RES = [
     re.compile(r"\(line:\s*(\d+),\s*col:\s*(\d+)\)"),
@@ -29,12 +29,13 @@ def quiet_up() -> Any:
 
 def _clean(message: str) -> str:
     text = message.replace("\n", " ")
+    text = re.sub(r"\.?\s*From\s+line:?\s*\d+.*$", "", text)  # the span; the location says it
     for rx in _POS_RES:
         text = rx.sub("", text)
     text = re.sub(r"\s*\(at char \d+\),?", "", text)
     text = re.sub(r"\s*(Error from|found at)\s+(to\s+line:?\s*\d+,?\s*col:?\s*\d+\.?)?", " ", text)
     text = re.sub(r"\s+to\s*$", "", text.strip())
-    text = re.sub(r"UPExpressionDefinitionError\('(.*)'\)", r"\1", text).strip(" .,")
+    text = re.sub(r"UP\w*Error\((['\"])(.*)\1\)", r"\2", text).strip(" .,")
     for rx, template in _REWRITES:
         m = rx.search(text)
         if m:
@@ -48,10 +49,24 @@ _REWRITES = [
     (re.compile(r"fluent: (\S+) has arity (\d+) but (\d+) parameters"),
      "wrong number of arguments: '{0}' takes {1}, got {2}"),
     (re.compile(r"Undefined parameter's type: ([^\s.]+)"), "undeclared type '{0}'"),
+    (re.compile(r"Found invalid expression: (.*)"), "'{0}' is not valid here"),
+    (re.compile(r"The expression '(.*)' is not well-formed"),
+     "an argument's type does not fit in '{0}'"),
 ]
+
+# Failures of the reader's own code on input it did not expect: their text is about its
+# internals ('str' object has no attribute 'value'), so the user gets ours instead.
+_INTERNAL = (AttributeError, TypeError, KeyError, IndexError, AssertionError, RecursionError)
 
 
 def located(path: Path, exc: BaseException) -> InputError:
+    if isinstance(exc, KeyError) and exc.args and isinstance(exc.args[0], str):
+        return InputError(f"undeclared name '{exc.args[0]}'", path)
+    if isinstance(exc, RecursionError):  # nesting is bounded before: what is left are cycles
+        return InputError("the types form a cycle (a type is its own ancestor)", path)
+    if isinstance(exc, _INTERNAL):
+        return InputError("invalid PDDL that the reader cannot locate: check the names, "
+                          "types, arguments and the :metric's expression", path)
     message = str(exc)
     for rx in _POS_RES:
         m = rx.search(message)
@@ -60,39 +75,93 @@ def located(path: Path, exc: BaseException) -> InputError:
     return InputError(_clean(message), path)
 
 
-def _check_file(path: Path) -> None:
-    if not path.exists():
-        raise InputError("no such file", path)
-    if not path.is_file() or not os.access(path, os.R_OK):
-        raise InputError("not a readable file", path)
+MAX_PDDL_DEPTH = 32  # nested parentheses; unified-planning's reader overflows Python's stack near
+# 45, and no domain or problem vgp ships or writes goes past 5
+
+_HEADER_RE = re.compile(r"\(\s*define\s*\(\s*(domain|problem)\s+([^\s()]+)", re.IGNORECASE)
+_FOR_DOMAIN_RE = re.compile(r"\(\s*:domain\s+([^\s()]+)", re.IGNORECASE)
+
+
+def _position(text: str, index: int) -> tuple[int, int]:
+    line = text.count("\n", 0, index) + 1
+    return line, index - (text.rfind("\n", 0, index) + 1) + 1
+
+
+def _code(text: str) -> str:
+    """``text`` with its ``;`` comments blanked (same length, so indices still locate)."""
+    return re.sub(r";[^\n]*", lambda m: " " * len(m[0]), text)
+
+
+def check_nesting(text: str, path: Path, limit: int = MAX_PDDL_DEPTH) -> None:
+    """Refuse PDDL nested deeper than ``limit`` before the reader recurses into it."""
+    depth = 0
+    for m in re.finditer(r"[()]", _code(text)):
+        depth += 1 if m[0] == "(" else -1
+        if depth > limit:
+            raise InputError(f"parentheses nested deeper than {limit} levels", path,
+                             *_position(text, m.start()))
+
+
+def _header(text: str, path: Path, want: str) -> tuple[str, tuple[int, int]]:
+    """The name a ``(define (domain|problem NAME)`` declares; a file of the other kind is
+    refused with a hint, since a swapped pair is the common mistake."""
+    code = _code(text)
+    m = _HEADER_RE.search(code)
+    if m is None:
+        raise InputError(f"not a PDDL {want}: expected '(define ({want} NAME) ...)'", path, 1, 1)
+    if m[1].lower() != want:
+        hint = ("give the domain file first, then the problem file" if want == "domain"
+                else "give the problem file after the domain file")
+        raise InputError(f"this is a PDDL {m[1].lower()}, not a {want}: {hint}", path,
+                         *_position(text, m.start()))
+    return m[2].lower(), _position(text, m.start(2))
+
+
+def read_pddl(path: Path, want: str) -> tuple[str, str]:
+    """The checked text of a PDDL file and the name it declares."""
+    text = read_text(path)
+    name, _ = _header(text, path, want)
+    check_nesting(text, path)
+    return text, name
 
 
 @cache
-def _parse_domain_cached(path: str, mtime: float) -> Any:
+def _parse_domain_cached(path: str, text: str) -> Any:
     quiet_up()
     from unified_planning.io import PDDLReader
 
     try:
-        return PDDLReader().parse_problem(path)
+        return PDDLReader().parse_problem_string(text)
     except Exception as e:  # the reader raises many unrelated types; all are bad input
         raise located(Path(path), e) from None
 
 
 def parse_domain(path: str | Path) -> Any:
-    """The domain as a unified-planning problem without objects (cached per file version)."""
+    """The domain as a unified-planning problem without objects (cached per file content)."""
     p = Path(path)
-    _check_file(p)
-    return _parse_domain_cached(str(p), p.stat().st_mtime)
+    text, _ = read_pddl(p, "domain")
+    return _parse_domain_cached(str(p), text)
 
 
 def parse_problem(domain: str | Path, problem: str | Path) -> Any:
     """Parse a domain and problem pair; an error names the file it is in."""
     d, p = Path(domain), Path(problem)
-    parse_domain(d)  # domain errors are reported against the domain file
-    _check_file(p)
+    domain_text, domain_name = read_pddl(d, "domain")
+    problem_text, _ = read_pddl(p, "problem")
+    return parse_problem_text(d, domain_text, domain_name, problem_text, p)
+
+
+def parse_problem_text(domain: Path, domain_text: str, domain_name: str, problem_text: str,
+                       problem: Path) -> Any:
+    """Parse a problem's text against a domain already read; errors are located in ``problem``."""
+    _parse_domain_cached(str(domain), domain_text)  # domain errors are reported against it
+    m = _FOR_DOMAIN_RE.search(_code(problem_text))
+    if m is not None and m[1].lower() != domain_name:
+        raise InputError(f"the problem is for domain '{m[1].lower()}', but {domain} defines "
+                         f"'{domain_name}'", problem, *_position(problem_text, m.start(1)))
     from unified_planning.io import PDDLReader
 
     try:
-        return PDDLReader().parse_problem(str(d), str(p))
+        return PDDLReader().parse_problem_string(domain_text, problem_text)
     except Exception as e:
-        raise located(p, e) from None
+        raise located(problem, e) from None

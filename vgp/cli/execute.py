@@ -15,7 +15,6 @@ import re
 import sys
 import time
 from collections.abc import Sequence
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from vgp.cli.argtypes import positive_float
@@ -110,11 +109,13 @@ def _events(spec: str, scenario: Scenario) -> EventConfig | PortEventConfig | No
 
 def _plan_file(path: str) -> tuple[list[Action], list[int], float | None]:
     """The plan, each action's line number, and the ``; cost = N`` footer's value if any."""
-    from vgp.model.plan import read_plan
+    from vgp.files import read_text
+    from vgp.model.plan import parse_plan_lines
 
-    plan = read_plan(path)  # InputError with file:line for a malformed line
+    text = read_text(path).splitlines()
+    plan = parse_plan_lines(text, path)  # InputError with file:line for a malformed line
     lines, cost = [], None
-    for i, raw in enumerate(Path(path).read_text(encoding="utf-8").splitlines(), start=1):
+    for i, raw in enumerate(text, start=1):
         if raw.split(";", 1)[0].strip():
             lines.append(i)
         elif m := _COST_RE.match(raw):

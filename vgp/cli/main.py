@@ -7,6 +7,7 @@ light (the planner, MuJoCo and OpenCV load when a command runs), so ``vgp --help
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -27,6 +28,8 @@ from vgp.cli import (
 from vgp.cli.common import EXIT_BAD_INPUT, Parser
 from vgp.errors import InputError, VgpError
 
+EXIT_STDOUT_CLOSED = 141
+
 COMMANDS = (solve, validate, export_pddl, generate, import_brp, execute, observe, vision, run,
             experiment, stats)
 
@@ -44,9 +47,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = parser.parse_args(argv)  # --help writes too
         code: int = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit flush
         return code
     except InputError as e:
         sys.stderr.write(f"{e.location_message()}\n")
@@ -56,6 +60,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:
+        return _stdout_closed()
+
+
+def _stdout_closed() -> int:
+    """The reader of our output went away (``vgp stats | head``): end quietly with the
+    status a shell gives a tool that SIGPIPE ended (128 + 13), as ``cat`` or ``yes`` end.
+    Python flushes stdout again at exit, which would raise anew, so devnull takes its place
+    (the recipe of the ``signal`` module's documentation)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout is no real file (a test's capture): nothing to flush
+        pass
+    return EXIT_STDOUT_CLOSED
 
 
 if __name__ == "__main__":

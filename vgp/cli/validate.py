@@ -10,10 +10,13 @@ from vgp.cli.common import EXIT_NO_PLAN, EXIT_OK
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    from vgp.files import check_file
     from vgp.model.plan import read_plan
     from vgp.pddl import parse_problem
     from vgp.planning.validate import validate
 
+    for path in (args.domain, args.problem, args.plan):  # refused before the slow PDDL parse
+        check_file(path)
     problem = parse_problem(args.domain, args.problem)
     plan = read_plan(args.plan)
     verdict = validate(problem, plan)

@@ -13,7 +13,8 @@ import re
 from collections.abc import Sequence
 from pathlib import Path
 
-from vgp.errors import InputError, read_text
+from vgp.errors import InputError
+from vgp.files import read_text
 from vgp.model.port import (
     Cell,
     Container,
@@ -26,6 +27,7 @@ from vgp.model.port import (
 
 __all__ = ["brp_scenario", "parse_caserta", "port_scenario_to_yaml", "read_caserta"]
 
+_DIGITS = re.compile(r"[0-9]+")
 BRP_CELL_SIZE = 0.05  # [m] a cell when a BRP instance is played by the arm
 
 
@@ -35,7 +37,7 @@ def parse_caserta(text: str, path: str | Path = "<text>") -> list[list[int]]:
     for number, raw in enumerate(text.splitlines(), start=1):
         tokens: list[tuple[int, int]] = []
         for m in re.finditer(r"\S+", raw):
-            if not m[0].isdigit():
+            if not _DIGITS.fullmatch(m[0]):  # str.isdigit takes '²', which int() refuses
                 raise InputError(
                     f"expected a whole number, not '{m[0]}'", path, number, m.start() + 1
                 )

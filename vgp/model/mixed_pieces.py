@@ -17,7 +17,7 @@ from pathlib import Path
 
 from vgp.errors import InputError
 from vgp.model.problem import FunctionKey, ProblemData
-from vgp.model.yamlio import YamlDoc
+from vgp.model.yamlio import MAX_CELL_SIZE, YamlDoc
 
 BLACK_LETTERS = "AVSKPF"
 WHITE_LETTERS = "XYZTUW"
@@ -351,9 +351,7 @@ def load_mixed_pieces(doc: YamlDoc) -> MixedPiecesScenario:
         raise doc.error(
             "goal", f"'goal' is {len(goal)}x{len(goal[0])} but 'initial' is {rows}x{cols}"
         )
-    cell_size = doc.get("cell_size", 0.05)
-    if isinstance(cell_size, bool) or not isinstance(cell_size, int | float) or cell_size <= 0:
-        raise doc.error("cell_size", "'cell_size' must be a positive number of metres")
+    cell_size = doc.positive_number("cell_size", MAX_CELL_SIZE, "metres", default=0.05)
     arm = doc.get("arm", [0, 0])
     if (
         not isinstance(arm, list)
@@ -373,7 +371,7 @@ def load_mixed_pieces(doc: YamlDoc) -> MixedPiecesScenario:
         )
         raise doc.error("goal", f"letter counts differ ({diffs})")
     return MixedPiecesScenario(
-        rows, cols, float(cell_size), (arm[0], arm[1]), initial, goal, doc.path
+        rows, cols, cell_size, (arm[0], arm[1]), initial, goal, doc.path
     )
 
 

@@ -7,7 +7,8 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from vgp.errors import InputError, read_text
+from vgp.errors import InputError
+from vgp.files import read_text
 
 
 @dataclass(frozen=True, order=True)

@@ -25,7 +25,7 @@ import yaml
 
 from vgp.errors import InputError, PlanningError
 from vgp.model.problem import Atom, FunctionKey, ProblemData
-from vgp.model.yamlio import YamlDoc
+from vgp.model.yamlio import MAX_CELL_SIZE, YamlDoc
 
 __all__ = [
     "PORT_KEYS",
@@ -517,10 +517,7 @@ class _Locator:
     def __init__(self, doc: YamlDoc) -> None:
         self.doc = doc
         self.items: dict[str, list[tuple[int, int]]] = {}
-        try:
-            root = yaml.compose(doc.path.read_text(encoding="utf-8"), Loader=yaml.SafeLoader)
-        except (OSError, UnicodeDecodeError, yaml.YAMLError):
-            return
+        root = doc.node
         if not isinstance(root, yaml.MappingNode):
             return
         for key, value in root.value:
@@ -560,9 +557,7 @@ def load_port(doc: YamlDoc) -> PortScenario:
     cost = _choice(doc, "cost", [m.value for m in CostModel], None)
     relocations = _choice(doc, "relocations", ["free", "restricted"], "free")
     dims = {k: _positive_int(doc, k) for k in ("depth", "width", "max_height")}
-    cell_size = doc.require("cell_size")
-    if isinstance(cell_size, bool) or not isinstance(cell_size, int | float) or cell_size <= 0:
-        raise doc.error("cell_size", f"cell_size must be a positive number [m], not {cell_size!r}")
+    cell_size = doc.positive_number("cell_size", MAX_CELL_SIZE, "metres")
 
     declared = doc.require("containers")
     if not isinstance(declared, dict) or not declared:
@@ -580,7 +575,12 @@ def load_port(doc: YamlDoc) -> PortScenario:
     positions, lines = _parse_bays(doc, sizes, dims["depth"], dims["width"], dims["max_height"])
     inserts = []
     for i, item in enumerate(_as_list(doc, "insert")):
-        if isinstance(item, dict) and set(item) <= {"container", "at"} and "container" in item:
+        if isinstance(item, dict):
+            unknown = sorted(map(str, set(item) - {"container", "at"}))
+            if unknown or "container" not in item:
+                problem = f"unknown key '{unknown[0]}'" if unknown else "no 'container'"
+                raise where.error("insert", i, f"insert: {problem} in "
+                                  "{container: NAME, at: [bay, tier, column]}")
             name, at = item["container"], _cell(where, "insert", i, item.get("at"))
         else:
             name, at = item, None
@@ -593,7 +593,7 @@ def load_port(doc: YamlDoc) -> PortScenario:
     scn = PortScenario(
         name=str(doc.get("name", doc.path.stem)),
         cost=CostModel(cost),
-        cell_size=float(cell_size),
+        cell_size=cell_size,
         containers=tuple(containers),
         initial=PortState.make(positions, ship),
         inserts=tuple(inserts),

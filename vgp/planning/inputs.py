@@ -5,7 +5,6 @@ the peer planners need."""
 from __future__ import annotations
 
 import functools
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,7 +16,7 @@ from vgp.gps.task import Task
 from vgp.model.plan import Action
 from vgp.model.problem import ProblemData
 from vgp.model.yamlio import YamlDoc, load_yaml
-from vgp.pddl import parse_domain, parse_problem
+from vgp.pddl import parse_domain, parse_problem, parse_problem_text, read_pddl
 
 DOMAINS_DIR = Path(__file__).resolve().parent.parent.parent / "domains"
 
@@ -150,10 +149,9 @@ def _cost_keys(task: Task, plan: list[Action]) -> list[tuple[str, tuple[str, ...
 
 
 def _parse_text(domain_path: Path, problem_text: str) -> Any:
-    with tempfile.TemporaryDirectory() as tmp:
-        p = Path(tmp) / "problem.pddl"
-        p.write_text(problem_text, encoding="utf-8")
-        return parse_problem(domain_path, p)
+    domain_text, domain_name = read_pddl(domain_path, "domain")
+    return parse_problem_text(domain_path, domain_text, domain_name, problem_text,
+                              Path("<generated problem>"))
 
 
 def load(inputs: list[str] | list[Path]) -> Problem:

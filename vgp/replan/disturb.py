@@ -281,10 +281,9 @@ def apply_moves(state: State, moves: Sequence[Move]) -> State:
 class _Marks:
     """Positions of the ``events`` items, their keys and their values (1-based line, col)."""
 
-    def __init__(self, path: Path, text: str) -> None:
+    def __init__(self, root: yaml.Node | None) -> None:
         self.items: list[tuple[int, int]] = []
         self.keys: list[dict[str, tuple[int, int]]] = []  # "key" -> its value, "key:" -> it
-        root = yaml.compose(text, Loader=yaml.SafeLoader)
         if not isinstance(root, yaml.MappingNode):
             return
         for key, value in root.value:
@@ -310,7 +309,7 @@ def load_events(path: str | Path, scenario: Any) -> list[Disturbance]:
         return []
     if not isinstance(raw, list):
         raise doc.error("events", "events must be a list of {at_step: N, KIND: ...} items")
-    marks = _Marks(doc.path, doc.path.read_text(encoding="utf-8"))
+    marks = _Marks(doc.node)
     domain = getattr(scenario, "domain", "")
     out = []
     for i, item in enumerate(raw):

@@ -10,7 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from vgp.errors import InputError, read_text
+from vgp.errors import InputError
+from vgp.files import read_text
+
+# Nested lists a rule file may hold: the rule compiler recurses once per level (500 overflow
+# Python's stack), and the shipped rule files nest at most 9 deep.
+MAX_DEPTH = 100
 
 
 @dataclass(frozen=True)
@@ -97,6 +102,9 @@ def read(text: str, path: str | Path | None = None) -> list[Node]:
             continue
         pos = Pos(line, col)
         if ch == "(":
+            if len(stack) >= MAX_DEPTH:
+                raise InputError(f"parentheses nested deeper than {MAX_DEPTH} levels", path,
+                                 line, col)
             stack.append((pos, []))
             i, col = i + 1, col + 1
             continue
