@@ -344,3 +344,13 @@ def test_reader_internals_do_not_leak(capsys: pytest.CaptureFixture[str], tmp_pa
     pair = _mixed_pair(tmp_path, domain, problem)
     msg = refused(capsys, ["solve", *pair], pair[blame], located=False)
     assert says in msg and "object has no attribute" not in msg and "recursion" not in msg
+
+
+@pytest.mark.parametrize("kind", ["mixed-pieces", "port"])
+@pytest.mark.parametrize("value", ["nan", "inf", "200"])
+def test_generate_writes_only_cell_sizes_its_loader_reads(
+        capsys: pytest.CaptureFixture[str], kind: str, value: str) -> None:
+    with pytest.raises(SystemExit) as stop:
+        main(["generate", kind, "--cell-size", value])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and len(err.splitlines()) == 1 and "--cell-size" in err

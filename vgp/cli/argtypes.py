@@ -23,6 +23,16 @@ def positive_float(text: str) -> float:
     return value
 
 
+def cell_size(text: str) -> float:
+    """A scenario's cell edge [m]: what its loader accepts, so a generated file reads back."""
+    from vgp.model.yamlio import MAX_CELL_SIZE
+
+    value = positive_float(text)
+    if value > MAX_CELL_SIZE:
+        raise argparse.ArgumentTypeError(f"at most {MAX_CELL_SIZE:g} m, not {text}")
+    return value
+
+
 def non_negative_float(text: str) -> float:
     value = _number(text)
     if value < 0:

@@ -6,7 +6,7 @@ import argparse
 import inspect
 from typing import Any
 
-from vgp.cli.argtypes import positive_float
+from vgp.cli.argtypes import cell_size
 from vgp.cli.common import EXIT_OK, Parser, write
 
 _PORT_HELP = {
@@ -46,7 +46,7 @@ def add_parser(sub: Any) -> None:
     gm.add_argument("--cols", type=int, default=4)
     gm.add_argument("--blocks", type=int, default=6)
     gm.add_argument("--labels", type=int, default=3, help="distinct letters")
-    gm.add_argument("--cell-size", type=positive_float, default=0.05, help="metres between cells")
+    gm.add_argument("--cell-size", type=cell_size, default=0.05, help="metres between cells")
     gm.add_argument("--seed", type=int, default=0)
     gm.add_argument("-o", "--output", metavar="FILE")
     gp = gs.add_parser("port", help="random port scenario")
@@ -69,7 +69,7 @@ def _add_port_arguments(parser: argparse.ArgumentParser) -> None:
         elif isinstance(default, CostModel):
             parser.add_argument(flag, choices=[m.value for m in CostModel], default=default.value)
         else:
-            kind = type(default)
+            kind = cell_size if name == "cell_size" else type(default)
             parser.add_argument(flag, type=kind, default=default, help=_PORT_HELP[name])
     parser.add_argument("-o", "--output", metavar="FILE")
 
