@@ -300,8 +300,15 @@ def test_duplicate_nested_key_names_both_lines(capsys: pytest.CaptureFixture[str
 # ---- class 8: a closed stdout --------------------------------------------------------------
 
 
-@pytest.mark.parametrize(("argv", "code"), [(["export-pddl", str(TINY)], 141), (["--help"], 0)])
-def test_closed_stdout_ends_quietly(argv: list[str], code: int) -> None:
+@pytest.mark.parametrize(("argv", "code"), [
+    (["stats", "--db", "DB"], 141), (["export-pddl", str(TINY)], 141), (["--help"], 0)])
+def test_closed_stdout_ends_quietly(tmp_path: Path, argv: list[str], code: int) -> None:
+    from vgp.replan.planbase import PlanBase
+
+    db = tmp_path / "base.sqlite"
+    with PlanBase(db):  # an empty plan base: stats still prints its summary line
+        pass
+    argv = [str(db) if a == "DB" else a for a in argv]
     read_end, write_end = os.pipe()
     os.close(read_end)  # every write to the pipe fails at once: no race with a reader
     try:
