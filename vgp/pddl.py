@@ -102,7 +102,7 @@ def check_nesting(text: str, path: Path, limit: int = MAX_PDDL_DEPTH) -> None:
                              *_position(text, m.start()))
 
 
-def _header(text: str, path: Path, want: str) -> tuple[str, tuple[int, int]]:
+def _header(text: str, path: Path, want: str) -> str:
     """The name a ``(define (domain|problem NAME)`` declares; a file of the other kind is
     refused with a hint, since a swapped pair is the common mistake."""
     code = _code(text)
@@ -114,13 +114,13 @@ def _header(text: str, path: Path, want: str) -> tuple[str, tuple[int, int]]:
                 else "give the problem file after the domain file")
         raise InputError(f"this is a PDDL {m[1].lower()}, not a {want}: {hint}", path,
                          *_position(text, m.start()))
-    return m[2].lower(), _position(text, m.start(2))
+    return m[2].lower()
 
 
 def read_pddl(path: Path, want: str) -> tuple[str, str]:
     """The checked text of a PDDL file and the name it declares."""
     text = read_text(path)
-    name, _ = _header(text, path, want)
+    name = _header(text, path, want)
     check_nesting(text, path)
     return text, name
 
