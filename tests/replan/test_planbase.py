@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import hashlib
+import itertools
+import multiprocessing
 import os
 import signal
 import sqlite3
@@ -11,6 +13,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -303,6 +306,58 @@ def test_other_application_id_is_refused(tmp_path: Path) -> None:
         PlanBase(db)
 
 
+def _only_a_view(c: sqlite3.Connection) -> None:
+    c.execute("CREATE VIEW answer AS SELECT 42 AS n")
+
+
+def _only_a_user_version(c: sqlite3.Connection) -> None:
+    c.execute("PRAGMA user_version = 7")
+
+
+def _other_tables_in_wal_mode(c: sqlite3.Connection) -> None:
+    c.execute("PRAGMA journal_mode = WAL")
+    c.execute("CREATE TABLE notes (body TEXT)")
+    c.execute("INSERT INTO notes VALUES ('keep me')")
+
+
+def _our_id_but_no_version(c: sqlite3.Connection) -> None:
+    c.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+    c.execute("CREATE TABLE problem (id INTEGER)")
+
+
+@pytest.mark.parametrize(("make", "says"), [
+    (_only_a_view, "foreign SQLite file: views answer"),
+    (_only_a_user_version, "foreign SQLite file: no tables; user_version 7"),
+    (_other_tables_in_wal_mode, "foreign SQLite file: tables notes"),
+    (_our_id_but_no_version, "database is corrupt: schema version 0"),
+])
+def test_only_a_new_file_becomes_a_plan_base(tmp_path: Path, make: object, says: str) -> None:
+    # Issue 15 class 6: such files used to be given vgp's schema and switched to WAL (exit 0).
+    db = tmp_path / "theirs.sqlite"
+    c = sqlite3.connect(db, isolation_level=None)
+    make(c)  # type: ignore[operator]
+    c.close()
+    assert not Path(f"{db}-wal").exists()
+    before = digest(db)
+    with pytest.raises(PlanBaseError) as e:
+        PlanBase(db)
+    message = str(e.value)
+    assert says in message and message.endswith("it was left untouched"), message
+    assert "\n" not in message
+    assert digest(db) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["theirs.sqlite"]  # no -wal, -shm
+    # and at the command line: one line, exit 2
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    scenario = ROOT / "problems" / "mixed_pieces" / "tiny.yaml"
+    proc = subprocess.run(
+        [sys.executable, "-m", "vgp.cli", "run", str(scenario), "--symbolic", "--db", str(db)],
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and says in proc.stderr and "Traceback" not in proc.stderr
+    assert digest(db) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["theirs.sqlite"]
+
+
 def test_not_sqlite_file_is_refused_and_kept(tmp_path: Path) -> None:
     db = tmp_path / "notes.txt"
     db.write_text("my notes, not a database\n" * 50, encoding="utf-8")
@@ -522,3 +577,87 @@ def test_writer_killed_at_any_moment_keeps_whole_paths(tmp_path: Path) -> None:
                    for i in range(acknowledged + 20)]
     assert all(n in (0, 200) for n in present)  # every path whole or absent
     assert all(n == 200 for n in present[: acknowledged + 1])  # every acknowledged one there
+
+
+# ---- kill -9 at random moments, with concurrent writers (issue 15 class 6) --------------------
+
+def acknowledging_writer(path: str, side: str, tag: str, ready: Any) -> None:
+    """Store paths and params in a loop; after each commit returns, report its id in ``side``
+    (flushed and fsynced, so a report outlives a kill)."""
+    with PlanBase(path) as pb, open(side, "a", encoding="utf-8") as acks:
+        ready.set()
+        for i in itertools.count():
+            ident = f"{tag}-{i}"
+            pb.store_path("d", "p", [(f"{ident}/{j}", ["(a)"] * (5 - j), 5.0 - j)
+                                     for j in range(6)])
+            acks.write(f"path {ident}\n")
+            acks.flush()
+            os.fsync(acks.fileno())
+            pb.set_param("p-" + ident, float(i), episode=i)
+            acks.write(f"param {ident} {i}\n")
+            acks.flush()
+            os.fsync(acks.fileno())
+
+
+def test_kill_9_at_random_moments_among_concurrent_writers(tmp_path: Path) -> None:
+    import random
+
+    db = tmp_path / "new" / "plans.sqlite"
+    side = tmp_path / "acks.txt"
+    rng = random.Random(15)  # the kill moments and victims: the same on every run
+    lives = itertools.count()
+    slots: list[multiprocessing.process.BaseProcess] = []
+
+    # Forked from this process (the planbase module is loaded, no connection is open), so a
+    # restart costs milliseconds, not an interpreter start-up.
+    ctx = multiprocessing.get_context("fork")
+
+    def start() -> multiprocessing.process.BaseProcess:
+        ready = ctx.Event()
+        p = ctx.Process(target=acknowledging_writer, args=(str(db), str(side),
+                                                          f"w{next(lives)}", ready))
+        p.start()
+        assert ready.wait(30), "the writer did not open the base"
+        return p
+
+    def kill(p: multiprocessing.process.BaseProcess) -> None:
+        assert p.pid is not None and p.is_alive()  # still writing: no error ended it
+        os.kill(p.pid, signal.SIGKILL)
+        p.join(30)
+        assert p.exitcode == -signal.SIGKILL
+
+    try:
+        slots = [start() for _ in range(3)]  # three concurrent writers
+        for _ in range(20):
+            time.sleep(rng.uniform(0.0, 0.25))
+            victim = rng.randrange(3)
+            kill(slots[victim])
+            slots[victim] = start()  # restart after each kill
+        time.sleep(0.1)
+    finally:
+        for p in slots:
+            kill(p)
+    c = sqlite3.connect(db)
+    assert c.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    c.close()
+    text = side.read_text(encoding="utf-8")
+    acks = [line.split() for line in text.split("\n")[:-1]]  # a cut last line is no report
+    paths = {a[1] for a in acks if a[0] == "path"}
+    params = {a[1]: float(a[2]) for a in acks if a[0] == "param"}
+    assert len(paths) >= 20 and len({p.split("-")[0] for p in paths}) >= 10  # many lives wrote
+    with PlanBase(db) as pb:
+        stored = {k for k in pb._keys(pb._conn.cursor(), pb._problem(pb._conn.cursor(), "d",
+                                                                        "p")[0])}
+        for ident in paths:  # nothing a writer saw committed is lost
+            for j in range(6):
+                assert pb.lookup("d", "p", f"{ident}/{j}") == StoredPlan(
+                    f"{ident}/{j}", ("(a)",) * (5 - j), 5.0 - j)
+        for ident, value in params.items():
+            assert pb.get_param("p-" + ident) == value
+    # every path whole or absent, reported or not (a kill after the commit, before the report)
+    by_path: dict[str, int] = {}
+    for key in stored:
+        ident = key.split("/")[0]
+        by_path[ident] = by_path.get(ident, 0) + 1
+    assert set(by_path.values()) == {6}
+    assert paths <= set(by_path)

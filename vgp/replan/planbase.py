@@ -16,9 +16,15 @@ What it holds
   learner's data.
 
 The file is marked as ours with ``PRAGMA application_id`` and versioned with ``PRAGMA
-user_version``. A file that is not SQLite, another program's SQLite file, a corrupt one or one
-written by a newer vgp is refused with a :class:`PlanBaseError` naming it; nothing is written
-to a file before it is recognised, so refusing never loses its data.
+user_version``. Only a new file (absent, or zero bytes) becomes a plan base. Any other file is
+recognised from its 100-byte SQLite header, read with plain ``open``, before SQLite opens it for
+writing: a file that is not SQLite, another program's SQLite file (even one holding only a view
+or only a ``user_version``), a corrupt one or one written by a newer vgp is refused with a
+:class:`PlanBaseError` naming it and left byte-identical (no ``-wal``/``-shm`` beside it
+either: a foreign file is only ever read through an ``immutable`` connection, which neither
+locks nor creates files). A new base gets its schema in one rollback-journal transaction before
+it is switched to WAL, so a non-empty file without our ``application_id`` is never one of ours
+half made.
 
 Why WAL
 -------
@@ -49,6 +55,7 @@ import math
 import os
 import sqlite3
 import time
+import urllib.parse
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -66,6 +73,7 @@ SCHEMA_VERSION = 1
 FILE_NAME = "plans.sqlite"
 ALTERNATIVES = ("planbase", "repair", "replan")
 _SQLITE_MAGIC = b"SQLite format 3\x00"
+_HEADER_SIZE = 100  # the SQLite file header: user_version at byte 60, application_id at 68
 
 _SCHEMA = """
 CREATE TABLE problem (
@@ -184,7 +192,7 @@ class PlanBase:
         self.path = Path(path)
         self.timeout_s = timeout_s
         self._indexes: dict[tuple[str, str], _KeyIndex] = {}
-        self._check_header()
+        self._check_header()  # refuses what is not ours before SQLite may write to it
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as e:
@@ -221,30 +229,70 @@ class PlanBase:
         return Path.home() / ".local" / "share" / "vgp" / FILE_NAME
 
     def _check_header(self) -> None:
-        """Refuse a file that is not SQLite before SQLite touches it."""
+        """Refuse, from the header alone, any existing non-empty file that is not ours."""
         if self.path.is_dir():
             raise PlanBaseError(self.path, "is a directory, not a plan base file")
         try:
             with self.path.open("rb") as f:
-                head = f.read(len(_SQLITE_MAGIC))
+                head = f.read(_HEADER_SIZE)
         except FileNotFoundError:
-            return
+            return  # a new file
         except OSError as e:
             raise PlanBaseError(self.path, f"cannot read: {e.strerror}") from None
-        if head and head != _SQLITE_MAGIC:  # an empty file is an empty database to SQLite
+        if not head:
+            return  # zero bytes: a new file (SQLite's view too: an empty database)
+        if len(head) < _HEADER_SIZE or not head.startswith(_SQLITE_MAGIC):
             raise PlanBaseError(
                 self.path, "not a vgp plan base (not an SQLite file); it was left untouched"
             )
+        app = int.from_bytes(head[68:72], "big")
+        version = int.from_bytes(head[60:64], "big")
+        if app == APPLICATION_ID:
+            if version == 0:  # ours are created with their version in one transaction
+                raise PlanBaseError(self.path, _corrupt("schema version 0"))
+            return  # versions and contents are checked once SQLite has it (_recognise)
+        # Not ours by its header. Only a base in WAL mode whose log is not yet checkpointed
+        # could hold a newer page 1 in its -wal (one made by a vgp before this check); let
+        # SQLite read that one, refusing it there if it is still not ours.
+        wal = Path(f"{self.path}-wal")
+        if head[18] == 2 and wal.is_file() and wal.stat().st_size > 0:
+            return
+        raise PlanBaseError(self.path, _foreign(app, self._describe_foreign()))
+
+    def _describe_foreign(self) -> str:
+        """What a foreign SQLite file holds, read without locking or creating files."""
+        uri = "file:" + urllib.parse.quote(str(self.path.resolve())) + "?mode=ro&immutable=1"
+        try:
+            conn = sqlite3.connect(uri, uri=True)
+            try:
+                version = int(conn.execute("PRAGMA user_version").fetchone()[0])
+                rows = conn.execute(
+                    "SELECT type, name FROM sqlite_master WHERE name NOT LIKE 'sqlite_%'"
+                    " ORDER BY type = 'table' DESC, name LIMIT 5"
+                ).fetchall()
+            finally:
+                conn.close()
+        except sqlite3.Error:
+            return "unreadable schema"
+        by_type: dict[str, list[str]] = {}
+        for kind, name in rows[:4]:
+            by_type.setdefault(f"{kind}s", []).append(str(name))
+        parts = [f"{kind} {', '.join(names)}" for kind, names in by_type.items()] or ["no tables"]
+        if len(rows) > 4:
+            parts[-1] += ", ..."
+        if version:
+            parts.append(f"user_version {version}")
+        return "; ".join(parts)
 
     def _open_schema(self) -> None:
-        """Recognise the file as ours (or create the schema in an empty one), else refuse it."""
+        """Recognise the file as ours (or create the schema in a new one), else refuse it."""
         try:
-            self._recognise()  # raises unless the file is ours or empty
-            self._enable_wal()
             if self._recognise() == "empty":
+                # Still in rollback-journal mode: the schema and our marks appear in the file
+                # at once, at commit, so no other process ever sees a half-made base.
                 with self._write() as cur:
                     # Another process may have created it since we looked: look again, locked.
-                    if self._recognise() == "empty":  # raises unless empty or ours
+                    if self._recognise(locked=True) == "empty":  # raises unless empty or ours
                         for statement in _SCHEMA.split(";"):  # executescript would commit
                             if statement.strip():
                                 cur.execute(statement)
@@ -252,10 +300,8 @@ class PlanBase:
                         cur.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
             check = self._conn.execute("PRAGMA quick_check(1)").fetchone()[0]
             if check != "ok":
-                found = " ".join(str(check).split())
-                raise PlanBaseError(
-                    self.path, f"database is corrupt: {found}; it was left untouched"
-                )
+                raise PlanBaseError(self.path, _corrupt(" ".join(str(check).split())))
+            self._enable_wal()  # the first write to an existing file: it is ours and sound
         except sqlite3.Error as e:
             raise self._error(e) from None
 
@@ -281,14 +327,16 @@ class PlanBase:
                 raise PlanBaseError(self.path, f"cannot switch to WAL mode (still {mode})")
             return
 
-    def _recognise(self) -> str:
-        """``ours``, or ``empty`` (no tables: a new file); raises for anything else."""
+    def _recognise(self, *, locked: bool = False) -> str:
+        """``ours``, or ``empty`` (no page at all: a new file); raises for anything else.
+
+        ``locked``: inside our write transaction, where SQLite counts the page it is about to
+        write; the file on disk then tells (no one else can commit meanwhile)."""
         # One statement, so one snapshot: another process may create the schema meanwhile.
-        app, version, tables = self._conn.execute(
+        app, version, pages = self._conn.execute(
             "SELECT (SELECT application_id FROM pragma_application_id),"
             " (SELECT user_version FROM pragma_user_version),"
-            " (SELECT group_concat(name, ', ') FROM (SELECT name FROM sqlite_master"
-            "  WHERE type = 'table' ORDER BY name LIMIT 4))"
+            " (SELECT page_count FROM pragma_page_count)"
         ).fetchone()
         if app == APPLICATION_ID:
             if version > SCHEMA_VERSION:
@@ -298,19 +346,16 @@ class PlanBase:
                     f"({SCHEMA_VERSION}); upgrade vgp or use another --db",
                 )
             if version < 1:
-                raise PlanBaseError(self.path, f"database is corrupt: schema version {version}")
+                raise PlanBaseError(self.path, _corrupt(f"schema version {version}"))
             return "ours"
-        if app == 0 and not tables:
+        if (locked and self.path.stat().st_size == 0) or (not locked and pages == 0):
             return "empty"
-        what = f"application_id {app:#x}" if app else f"tables {tables}"
-        raise PlanBaseError(
-            self.path, f"not a vgp plan base (foreign SQLite file: {what}); it was left untouched"
-        )
+        raise PlanBaseError(self.path, _foreign(int(app), self._describe_foreign()))
 
     def _error(self, e: sqlite3.Error) -> PlanBaseError:
         code = getattr(e, "sqlite_errorcode", 0) & 0xFF
         if code in (_SQLITE_NOTADB, _SQLITE_CORRUPT):
-            return PlanBaseError(self.path, f"database is corrupt: {e}; it was left untouched")
+            return PlanBaseError(self.path, _corrupt(str(e)))
         if code in (_SQLITE_BUSY, _SQLITE_LOCKED):
             return PlanBaseError(
                 self.path, f"database is locked by another process for over {self.timeout_s:g} s"
@@ -655,6 +700,15 @@ class PlanBase:
         tb: TracebackType | None,
     ) -> None:
         self.close()
+
+
+def _corrupt(found: str) -> str:
+    return f"database is corrupt: {found}; it was left untouched"
+
+
+def _foreign(app: int, holds: str) -> str:
+    what = f"application_id {app:#x}, {holds}" if app else holds
+    return f"not a vgp plan base (foreign SQLite file: {what}); it was left untouched"
 
 
 def _split_plan(text: str) -> tuple[str, ...]:
