@@ -262,9 +262,9 @@ def _planning_s(run: Run, data: dict[str, Any] | None) -> float | None:
     if run.config == "execute":
         t = (data.get("planner") or {}).get("time_s")
     elif run.config == "run":
-        t = data.get("planning_time_s")
+        t = data.get("planning_wall_s", data.get("planning_time_s"))
     else:
-        t = data.get("time_s")
+        t = data.get("time_wall_s", data.get("time_s"))  # vgp solve: renamed in issue 15
     return float(t) if isinstance(t, int | float) else None
 
 

@@ -48,7 +48,7 @@ def campaign(domain: str, args: argparse.Namespace, tmp: Path) -> bool:
         r = t["replans"]
         print(f"{policy:<8s} {t['successes']:>4d}/{t['episodes']:<4d} {t['total_cost']:>11.0f} "
               f"{t['travel_mm']:>10.0f} {t['planning_time_s']:>7.2f} {t['plan_stability']:>9.3f} "
-              f"{t['decision_ms_median'] or 0:>7.1f}/{t['decision_ms_max'] or 0:<7.1f}  "
+              f"{t['decision_wall_ms_median'] or 0:>7.1f}/{t['decision_wall_ms_max'] or 0:<7.1f}  "
               f"{r['planbase']}/{r['repair']}/{r['replan']}")
         for f in t["failures"][:3]:
             print(f"         failed: {f}")
@@ -95,11 +95,11 @@ def decision_times(args: argparse.Namespace, tmp: Path) -> bool:
                 rp = Replanner(ad, policy, base, learner, episode=e, seed=args.seed)
                 r = run_episode(ad, world, rp)
                 learner.end_episode()
-                first.append(r.planning_time_s - sum(d.spent_s for d in r.decisions))
-                decide += [1000 * d.decision_s for d in r.decisions]
-                plan += [1000 * d.spent_s for d in r.decisions]
-                other += [1000 * (d.decision_s - d.spent_s) for d in r.decisions]
-                calls += [1000 * d.planning_s for d in r.decisions]
+                first.append(r.planning_wall_s - sum(d.spent_wall_s for d in r.decisions))
+                decide += [1000 * d.decision_wall_s for d in r.decisions]
+                plan += [1000 * d.spent_wall_s for d in r.decisions]
+                other += [1000 * (d.decision_wall_s - d.spent_wall_s) for d in r.decisions]
+                calls += [1000 * d.planning_s for d in r.decisions]  # modelled
         decide.sort()
         n = len(decide)
         p95 = decide[min(n - 1, int(0.95 * n))]
@@ -110,7 +110,8 @@ def decision_times(args: argparse.Namespace, tmp: Path) -> bool:
         print(f"wall per decision [ms]: median {statistics.median(decide):.1f}, p95 {p95:.1f}, "
               f"max {decide[-1]:.1f}; within 50 ms: {within}/{n} ({100 * within / n:.1f} %)")
         print(f"  planner calls per decision [ms]: median {statistics.median(plan):.1f}, max "
-              f"{max(plan):.1f}; the chosen plan's own: median {statistics.median(calls):.1f}; "
+              f"{max(plan):.1f}; the chosen plan's own (modelled): median "
+              f"{statistics.median(calls):.1f}; "
               f"the rest (replaying, dm, plan base): median {statistics.median(other):.1f}, "
               f"max {max(other):.1f}")
         print(f"  first plan of an episode [s]: median {statistics.median(first):.3f}, "

@@ -195,8 +195,8 @@ def cmd_large(args: argparse.Namespace) -> None:
               f"{out.extra['first_cost']:>6} {out.cost:>6} {fd_cost or '-':>6} "
               f"{rows[-1][0]:>6.3f} {rows[-1][1]:>6.3f} {rows[-1][2]:>6.3f} "
               f"{'-' if rows[-1][3] is None else f'{rows[-1][3]:.3f}':>6} "
-              f"{out.extra['first_plan_s']:>5.3f} {first.time_s:>6.3f} {out.time_s:>5.2f}")
-        firsts.append(out.extra["first_plan_s"])
+              f"{out.extra['first_plan_wall_s']:>5.3f} {first.time_s:>6.3f} {out.time_s:>5.2f}")
+        firsts.append(out.extra["first_plan_wall_s"])
     fds = [r[3] for r in rows if r[3] is not None]
     print(f"first plan of the anytime run ('1st s'; 'gr 1st': the ground first plan without "
           f"--anytime): median {median(firsts):.3f} s, max {max(firsts):.3f} s")

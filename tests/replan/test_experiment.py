@@ -44,20 +44,6 @@ def test_experiment_json_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert "mixed_pieces: thr = " in text and "replan" in text
 
 
-def test_experiment_is_reproducible_in_travel(capsys: pytest.CaptureFixture[str]) -> None:
-    runs = []
-    for _ in range(2):
-        # --time-limit: a safety net (a port plan takes 2 s at load 8 on 2 cores), so that
-        # no plan is cut by the clock in one run and not in the other
-        assert main(["experiment", "--episodes", "2", "--symbolic", "--domain", "port",
-                     "--policies", "replan,repair", "--events", "0.3", "--json",
-                     "--time-limit", "600"]) == 0
-        runs.append(json.loads(capsys.readouterr().out))
-    for policy in ("replan", "repair"):
-        assert runs[0][policy]["travel_mm"] == runs[1][policy]["travel_mm"]
-        assert runs[0][policy]["replans"] == runs[1][policy]["replans"]
-
-
 def test_run_symbolic_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     text = (ROOT / "problems/mixed_pieces/demo.yaml").read_text(encoding="utf-8")
     scenario = tmp_path / "s.yaml"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import random
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -245,19 +246,20 @@ def test_improved_plan_is_handed_out_at_the_start(
     greedy = demo.plan(demo.initial())
     greedy_mm = demo.run(demo.initial(), greedy.plan)[1]
     r = Replanner(demo, "learned", base, Learner.fresh(demo.domain, 0))
-    # The improvement runs for the time it is given (vgp run --improve S): here a rewrite
-    # budget ends it, the time only a safety net (given 0.5 s, the first plan alone took up
-    # to 0.7 s on a loaded machine), so the plan filed is the same on any machine.
+    # The improvement asked for S seconds (vgp run --improve S) runs for the rewrite budget
+    # standing for them, the time only a safety net (given 0.5 s, the first plan alone took
+    # up to 0.7 s on a loaded machine), so the plan filed is the same on any machine.
     made: list[PlanOptions] = []
 
-    def budgeted(**options: object) -> PlanOptions:
-        made.append(PlanOptions(**options, anytime_budget=200))
+    def spy(**options: Any) -> PlanOptions:
+        made.append(PlanOptions(**options))
         return made[-1]
 
-    monkeypatch.setattr(vgp.planning, "PlanOptions", budgeted)
-    assert r.improve(demo.initial(), 600.0)
+    monkeypatch.setattr(vgp.planning, "PlanOptions", spy)
+    assert r.improve(demo.initial(), 0.05)
     monkeypatch.undo()
-    assert [o.anytime_budget for o in made] == [200]  # the budget reached the planner
+    assert [o.anytime_budget for o in made] == [300]  # 0.05 s at 6,000 rewrites a second
+    assert made[0].time_limit is not None and made[0].time_limit >= 60
     first = r.initial_plan(demo.initial())
     assert "plan base" in first.message
     travel = demo.reaches_goal(demo.initial(), first.plan)

@@ -81,7 +81,7 @@ def _table(table: dict[str, Any], weight: float) -> str:
             if domain == "all" and len(entry["by_domain"]) == 1:
                 continue
             r = t["replans"]
-            med = t["decision_ms_median"]
+            med = t["decision_wall_ms_median"]
             lines.append(
                 f"{policy:<8s} {domain:<12s} {t['successes']:>4d}/{t['episodes']:<4d} "
                 f"{t['total_cost']:>11.0f} {t['travel_mm']:>10.0f} {t['planning_time_s']:>8.2f} "
@@ -111,6 +111,6 @@ def add_parser(sub: Any) -> None:
     x.add_argument("--plot", metavar="OUT.png", help="threshold and costs over episodes")
     x.add_argument("--improve", type=non_negative_float, default=1.0, metavar="S",
                    help="offline anytime improvement of each scenario's plan for the plan-base "
-                   "policies, seconds, untimed (default 1; 0: none)")
+                   "policies: the budget standing for S seconds, untimed (default 1; 0: none)")
     add_common(x, "plan base file (default: a temporary one, so each experiment starts afresh)")
     x.set_defaults(func=cmd_experiment, events=0.1)

@@ -26,8 +26,8 @@ def add_common(p: argparse.ArgumentParser, db_help: str) -> None:
     p.add_argument("--decision-budget", type=non_negative_float, default=DECISION_BUDGET_S,
                    metavar="S",
                    help="learned policy: plan a further alternative only while the decision "
-                   f"is expected to stay within S seconds (default {DECISION_BUDGET_S}; "
-                   "0: no cap)")
+                   f"is expected to stay within S seconds of modelled planning time, the same "
+                   f"on any machine (default {DECISION_BUDGET_S}; 0: no cap)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 

@@ -97,6 +97,7 @@ def add_parser(sub: Any) -> None:
                    help="how to choose an alternative (default: learned)")
     r.add_argument("--improve", type=non_negative_float, default=0.0, metavar="S",
                    help="after the run, improve the plan from the start by anytime search "
-                   "for S seconds and file it in the plan base (default 0: no)")
+                   "for the budget standing for S seconds (the same plan on any machine) and "
+                   "file it in the plan base (default 0: no)")
     add_common(r, "plan base file (default: plans.sqlite in the user's data directory)")
     r.set_defaults(func=cmd_run)

@@ -143,7 +143,7 @@ def _ground(problem: Problem, strategy: str, policy: RulePolicy | None,
         rescued = lifted.descend(problem, rules, _left(deadline, 0.0))
         if rescued.solved:
             rescued.extra["ground"] = out.message
-            rescued.extra["ground_s"] = round(res.time_s, 4)
+            rescued.extra["ground_wall_s"] = round(res.time_s, 4)
             return _Found(rescued)
     return _Found(out, gt, res)
 
@@ -158,7 +158,7 @@ def _ground_fallback(problem: Problem, lifted_out: Outcome, policy: RulePolicy |
         lifted_out.message += f"; no ground search: {e}"
         return _Found(lifted_out)
     found.outcome.extra["lifted"] = lifted_out.message
-    found.outcome.extra["lifted_s"] = round(lifted_out.time_s, 4)
+    found.outcome.extra["lifted_wall_s"] = round(lifted_out.time_s, 4)
     return found
 
 
@@ -168,7 +168,7 @@ def _search_outcome(res: SearchResult, strategy: str, why: str = "") -> Outcome:
     if res.status is Status.SOLVED:
         extra["first_cost"] = res.first_cost
         if res.first_time_s is not None:
-            extra["first_plan_s"] = round(res.first_time_s, 4)
+            extra["first_plan_wall_s"] = round(res.first_time_s, 4)
         return Outcome(Status.SOLVED, "gps", res.plan, res.cost, False, res.time_s, res.nodes,
                        extra=extra)
     if res.status is Status.UNSOLVABLE:
@@ -206,7 +206,7 @@ def _improve(problem: Problem, found: _Found, rules: RuleSet | None,
                      policy)
         first.plan, first.cost, first.extra["decisions"] = res.plan, res.cost, res.decisions
         found = _Found(first, found.grounded, res)
-    first.extra["improve_s"] = round(time.monotonic() - t0, 4)
+    first.extra["improve_wall_s"] = round(time.monotonic() - t0, 4)
     found.outcome = first
     return found
 

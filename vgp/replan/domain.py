@@ -31,6 +31,7 @@ from vgp.model.plan import Action
 from vgp.model.port import Cell as PortCell
 from vgp.model.port import CostModel, PortScenario, PortState
 from vgp.model.problem import Atom, ProblemData
+from vgp.replan import effort
 from vgp.replan.world import MixedState, State
 
 
@@ -45,9 +46,11 @@ class PlanResult:
     status: str  # as vgp.planning.Status: solved | unsolvable | gave-up | timeout | error
     plan: list[Action] = field(default_factory=list)
     cost: float = 0.0  # the domain's metric, as the engine counts it
-    time_s: float = 0.0
+    time_s: float = 0.0  # modelled from the engine's counts (vgp.replan.effort): no clock
     nodes: int = 0
     message: str = ""
+    decisions: int = 0  # the engine's choices, what time_s is modelled from
+    wall_s: float = 0.0  # measured, for reports only
 
     @property
     def solved(self) -> bool:
@@ -68,17 +71,24 @@ def _session() -> Any:
 
 
 def plan_data(domain_path: Path, data: ProblemData, time_limit: float | None,
-              anytime: bool = False) -> PlanResult:
+              anytime: bool = False, budget: int | None = None) -> PlanResult:
     """Plan ``data`` through the one planning path with ``vgp solve``'s options (the domain's
-    rules), minus validation: the loop replays every plan on its own state."""
+    rules), minus validation: the loop replays every plan on its own state. ``budget``: an
+    anytime improvement bounded by rewrites or expansions, ``time_limit`` only a safety net.
+    ``time_s`` is left for the caller to model; ``wall_s`` is measured."""
     from vgp.planning import PlanOptions, Problem, plan
 
-    options = PlanOptions(time_limit=time_limit, anytime=anytime, validate=False)
+    start = time.monotonic()
+    options = PlanOptions(time_limit=time_limit, anytime=anytime, anytime_budget=budget,
+                          validate=False)
     out = plan(Problem.from_data(domain_path, data), options, _session())
+    wall = time.monotonic() - start
+    choices = effort.decisions(out.extra.get("decisions"), out.nodes)
     if out.solved:
-        return PlanResult("solved", list(out.plan), float(out.cost or 0), out.time_s,
-                          out.nodes or 0)
-    return PlanResult(str(out.status), [], 0.0, out.time_s, out.nodes or 0, out.message)
+        return PlanResult("solved", list(out.plan), float(out.cost or 0), 0.0, out.nodes or 0,
+                          decisions=choices, wall_s=wall)
+    return PlanResult(str(out.status), [], 0.0, 0.0, out.nodes or 0, out.message,
+                      decisions=choices, wall_s=wall)
 
 
 # ---- the adapter interface ---------------------------------------------------------------------
@@ -139,7 +149,9 @@ class Adapter:
     def plan(self, state: State, target: State | None = None,
              time_limit: float | None = 10.0, anytime: bool = False) -> PlanResult:
         """A plan from ``state`` to the scenario's goal (``target`` None) or to ``target``;
-        ``anytime`` keeps improving it until ``time_limit``."""
+        ``anytime`` keeps improving it for the budget standing for ``time_limit`` seconds
+        (:func:`vgp.replan.effort.improve_budget`). ``time_s`` is the modelled planning time
+        (:mod:`vgp.replan.effort`): the same on any machine."""
         if target is None and self.goal_reached(state):
             return PlanResult("solved")
         if target is not None and self.key(state) == self.key(target):
@@ -147,14 +159,19 @@ class Adapter:
         if target is not None:
             start = time.monotonic()
             direct = self.direct_repair(state, target)
-            if direct is not None:
+            if direct is not None:  # read off the difference: no search, nothing charged
                 return PlanResult("solved", direct, self.run(state, direct)[1],
-                                  time.monotonic() - start)
+                                  wall_s=time.monotonic() - start)
         try:
             data = self.problem(state, target)
         except PlanningError as e:
             return PlanResult("unsolvable", message=str(e))
-        res = plan_data(self.domain_path, data, time_limit, anytime)
+        budget = None
+        if anytime and time_limit is not None:
+            budget = effort.improve_budget(self.domain, time_limit)
+            time_limit = effort.improve_clock(time_limit)  # the budget ends it; this, a runaway
+        res = plan_data(self.domain_path, data, time_limit, anytime, budget)
+        res.time_s = effort.planning_s(self.domain, res.decisions)
         if res.solved and target is not None:
             res.plan = self.finish_at(state, res.plan, target)
         return res

@@ -7,15 +7,18 @@ depend only on the seed and the step number, so every policy meets a disturbance
 same steps (what it moves depends on the state the policy has brought about).
 
 After its first episode on a scenario, a policy that reads the plan base improves the plan
-from the scenario's start offline (anytime search for ``improve_s``, untimed: what a robot
-does between jobs) and files it; later episodes on that scenario start from it.
+from the scenario's start offline (anytime search with the budget standing for ``improve_s``
+seconds, :func:`vgp.replan.effort.improve_budget`; untimed: what a robot does between
+jobs) and files it; later episodes on that scenario start from it.
 
 The scenario is planned once before the policies run (untimed): the planner keeps its
 groundings across calls, so otherwise the first policy would pay the grounding the others
 reuse. Each policy files its plan base under its own namespace, so none profits from another's
 experience; only the learned policy learns (threshold and cost lines, persisted in the plan
 base under ``DOMAIN.`` names). Without ``--db`` the base is a temporary file, so an
-experiment starts from nothing and is reproducible up to planning times.
+experiment starts from nothing and is reproducible: planning is charged its modelled time
+(:mod:`vgp.replan.effort`), so with a seed every decision, learned value and figure is the
+same on every run and machine, apart from the ``*_wall_s`` / ``*_wall_ms`` fields.
 """
 
 from __future__ import annotations
@@ -97,7 +100,8 @@ class PolicyTotals:
     total_cost: float = 0.0
     stability: list[float] = field(default_factory=list)
     replans: dict[str, int] = field(default_factory=lambda: dict.fromkeys(ALTERNATIVES, 0))
-    decision_ms: list[float] = field(default_factory=list)
+    decision_wall_ms: list[float] = field(default_factory=list)
+    planning_wall_s: float = 0.0
     failures: list[str] = field(default_factory=list)
     costs: list[float] = field(default_factory=list)  # per episode, in episode order
 
@@ -111,13 +115,14 @@ class PolicyTotals:
         self.stability.append(r.plan_stability)
         for alt, n in r.replans.items():
             self.replans[alt] = self.replans.get(alt, 0) + n
-        self.decision_ms += [1000 * d.decision_s for d in r.decisions]
+        self.decision_wall_ms += [1000 * d.decision_wall_s for d in r.decisions]
+        self.planning_wall_s += r.planning_wall_s
         if not r.success:
             self.failures.append(f"{label}: {r.reason}")
 
     def to_json(self) -> dict[str, Any]:
         n = max(self.episodes, 1)
-        ms = sorted(self.decision_ms)
+        ms = sorted(self.decision_wall_ms)
         return {
             "episodes": self.episodes,
             "successes": self.successes,
@@ -125,12 +130,13 @@ class PolicyTotals:
             "total_cost": round(self.total_cost, 1),
             "travel_mm": round(self.travel_mm, 1),
             "planning_time_s": round(self.planning_time_s, 3),
+            "planning_wall_s": round(self.planning_wall_s, 3),
             "plan_stability": round(statistics.fmean(self.stability), 4)
             if self.stability else None,
             "replans": dict(self.replans),
             "decisions": len(ms),
-            "decision_ms_median": round(statistics.median(ms), 2) if ms else None,
-            "decision_ms_max": round(ms[-1], 2) if ms else None,
+            "decision_wall_ms_median": round(statistics.median(ms), 2) if ms else None,
+            "decision_wall_ms_max": round(ms[-1], 2) if ms else None,
             "failures": self.failures[:10],
         }
 
@@ -154,7 +160,8 @@ class Result:
                 merged.planning_time_s += t.planning_time_s
                 merged.total_cost += t.total_cost
                 merged.stability += t.stability
-                merged.decision_ms += t.decision_ms
+                merged.decision_wall_ms += t.decision_wall_ms
+                merged.planning_wall_s += t.planning_wall_s
                 merged.failures += t.failures
                 for alt, n in t.replans.items():
                     merged.replans[alt] += n

@@ -3,9 +3,11 @@
 The cost policies are compared by
 ---------------------------------
 ``total cost = travel_mm + TIME_WEIGHT_MM_PER_S * planning_s``: arm travel, plus planning time
-converted at the arm's travel speed — while the planner thinks, the arm waits, and 200 mm/s is
-a typical Cartesian speed for the pick-and-place motions of :mod:`vgp.exec` (a second of
-planning costs as much as 20 cm of travel). ``--time-weight`` changes it.
+(modelled from the planner's counts, :mod:`vgp.replan.effort`, so a seed gives the same
+learned values on any machine) converted at the arm's travel speed — while the planner
+thinks, the arm waits, and 200 mm/s is a typical Cartesian speed for the pick-and-place
+motions of :mod:`vgp.exec` (a second of planning costs as much as 20 cm of travel).
+``--time-weight`` changes it.
 
 The cost of an alternative (the paper's ``alter1_cost``, ``alter2_cost``)
 -----------------------------------------------------------------------

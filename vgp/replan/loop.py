@@ -39,8 +39,8 @@ class StepLine:
     dm: float
     decision: str | None = None  # the alternative taken, when dm > 0
     why: str = ""
-    planning_s: float = 0.0
-    decision_s: float = 0.0
+    planning_s: float = 0.0  # modelled (vgp.replan.effort): the same on every run
+    decision_wall_s: float = 0.0  # measured; not in the text, which a seed must reproduce
     message: str = ""
     remaining: int = 0  # steps the plan has left after this one (after a decision: the new)
 
@@ -51,7 +51,8 @@ class StepLine:
         if not self.ok and self.message:
             bits.append(self.message)
         if self.decision:
-            bits.append(f"-> {self.decision} ({self.why}; {1000 * self.decision_s:.0f} ms)")
+            bits.append(f"-> {self.decision} ({self.why}; planning "
+                        f"{1000 * self.planning_s:.0f} ms)")
         elif self.dm > 0:
             bits.append(f"-> failed: {self.why}")
         return head + ("  " + "; ".join(bits) if bits else "")
@@ -62,8 +63,8 @@ class EpisodeReport:
     success: bool
     steps: int
     travel_mm: float
-    planning_time_s: float  # initial plan and every replanning decision's planner time
-    decision_time_s: float  # wall time of the replanning decisions
+    planning_time_s: float  # initial plan and every decision's planner time (modelled)
+    decision_wall_s: float  # the replanning decisions on the clock
     replans: dict[str, int]
     final_state_matches_goal: bool
     original_plan: list[str]
@@ -75,6 +76,7 @@ class EpisodeReport:
     decisions: list[Decision] = field(default_factory=list, repr=False)
     reason: str = ""
     wall_s: float = 0.0
+    planning_wall_s: float = 0.0  # every planner call of the episode on the clock
 
     def total_cost(self, weight: float) -> float:
         return total_cost(self.travel_mm, self.planning_time_s, weight)
@@ -84,7 +86,8 @@ class EpisodeReport:
             "success": self.success, "steps": self.steps,
             "travel_mm": round(self.travel_mm, 1),
             "planning_time_s": round(self.planning_time_s, 4),
-            "decision_time_s": round(self.decision_time_s, 4),
+            "planning_wall_s": round(self.planning_wall_s, 4),
+            "decision_wall_s": round(self.decision_wall_s, 4),
             "replans": self.replans,
             "final_state_matches_goal": self.final_state_matches_goal,
             "plan_changes": self.plan_changes, "plan_stability": round(self.plan_stability, 4),
@@ -111,7 +114,7 @@ def run_episode(
     store: bool = True,
 ) -> EpisodeReport:
     """Plan from the initial state, then execute and monitor until the goal (module doc)."""
-    start_wall = time.monotonic()
+    start_wall, planned_wall = time.monotonic(), replanner.planning_wall_s
     expected: State = adapter.initial()
     first = replanner.initial_plan(expected)
     planning = first.time_s
@@ -129,10 +132,10 @@ def run_episode(
         matches = bool(judge()) if callable(judge) else adapter.goal_reached(final)
         return EpisodeReport(
             success and matches, len(executed), travel, planning,
-            sum(d.decision_s for d in decisions),
+            sum(d.decision_wall_s for d in decisions),
             dict(replans), matches, orig, done, changes,
             1.0 - changes / longest, initial_mm, lines, decisions, reason,
-            time.monotonic() - start_wall)
+            time.monotonic() - start_wall, replanner.planning_wall_s - planned_wall)
 
     if not first.solved:
         return report(False, f"no initial plan: {first.message or first.status}", 0.0, [], [],
@@ -187,7 +190,7 @@ def run_episode(
         if dm > 0:
             d = replanner.decide(observed, expected, plan[i:], dm, step)
             planning += d.spent_s
-            line.why, line.decision_s, line.planning_s = d.why, d.decision_s, d.spent_s
+            line.why, line.decision_wall_s, line.planning_s = d.why, d.decision_wall_s, d.spent_s
             if not d.ok:
                 lines.append(line)
                 if monitor:

@@ -38,6 +38,7 @@ from typing import TYPE_CHECKING
 
 from vgp.model.plan import Action, parse_action
 from vgp.replan.domain import ActionError, Adapter, PlanResult
+from vgp.replan.effort import QUERY_S
 from vgp.replan.learning import MIN_SAMPLES, TIME_WEIGHT_MM_PER_S, Learner, total_cost
 from vgp.replan.world import State
 
@@ -47,7 +48,9 @@ if TYPE_CHECKING:
 POLICIES = ("replan", "repair", "paper", "learned", "oracle")
 EXPLORE = 0.1  # learned: chance of planning a repair above thr
 REPAIR_TIME_LIMIT_S = 2.0  # planner time for a repair or a bridge to a stored state
-DECISION_BUDGET_S = 0.05  # learned: no further alternative planned past this (issue 6's 50 ms)
+# learned: no further alternative planned past this much modelled planning time (issue 6's
+# 50 ms, counted in vgp.replan.effort's machine-independent model, not on the clock)
+DECISION_BUDGET_S = 0.05
 ALTERNATIVES = ("planbase", "repair", "replan")
 
 
@@ -73,10 +76,11 @@ class Decision:
     est_costs: dict[str, float | None] = field(default_factory=dict)  # learned estimates
     travel_mm: float = 0.0  # planned remaining travel of the new plan
     extra_mm: float = 0.0  # that, minus what the old plan had left
-    planning_s: float = 0.0  # planner time of the chosen alternative
-    decision_s: float = 0.0  # wall time of the whole decision, planning included
-    spent_s: float = 0.0  # planner time charged: every call made (oracle: the chosen one's)
+    planning_s: float = 0.0  # modelled planner time of the chosen alternative
+    decision_wall_s: float = 0.0  # measured time of the whole decision, for reports only
+    spent_s: float = 0.0  # modelled planner time charged: every call made (oracle: the chosen)
     considered: dict[str, float] = field(default_factory=dict)  # planned: alt -> total cost
+    spent_wall_s: float = 0.0  # every planner call of the decision on the clock, for reports
 
     @property
     def ok(self) -> bool:
@@ -109,10 +113,12 @@ class Replanner:
         self.episode = episode
         self.seed = seed
         # The learned policy plans a further alternative only while the decision is expected
-        # to stay within this (elapsed + that alternative's last planning time); None: no cap.
+        # to stay within this (modelled planning so far + that alternative's last); None: no
+        # cap. Modelled, not clocked (vgp.replan.effort): the same decisions on any machine.
         self.decision_budget_s = decision_budget_s
         self._last_plan_s: dict[str, float] = {}
-        self.planning_s = 0.0  # every planner call, chosen or not
+        self.planning_s = 0.0  # every planner call, chosen or not (modelled)
+        self.planning_wall_s = 0.0  # the same calls on the clock, for reports only
         self._decisions = 0
         self._computed: list[Candidate] | None = None  # alternatives the last decision planned
 
@@ -127,6 +133,7 @@ class Replanner:
             limit = min(limit, REPAIR_TIME_LIMIT_S)
         res = self.adapter.plan(state, target, limit)
         self.planning_s += res.time_s
+        self.planning_wall_s += res.wall_s
         return res
 
     def initial_plan(self, state: State) -> PlanResult:
@@ -139,9 +146,10 @@ class Replanner:
                 plan = [parse_action(a) for a in hit.plan]
                 travel = self.adapter.reaches_goal(state, plan)
                 if travel is not None:
-                    elapsed = time.monotonic() - start
-                    self.planning_s += elapsed
-                    return PlanResult("solved", plan, travel, elapsed,
+                    wall = time.monotonic() - start
+                    self.planning_s += QUERY_S
+                    self.planning_wall_s += wall
+                    return PlanResult("solved", plan, travel, QUERY_S, wall_s=wall,
                                       message=f"from the plan base ({hit.quality})")
         return self._plan(state, None)
 
@@ -174,12 +182,11 @@ class Replanner:
     def _still_valid(self, observed: State, rest: Sequence[Action]) -> Candidate | None:
         """The old plan's rest as it is, when it still reaches the goal from the observed
         state (the difference does not matter to it: a container with no task moved, say) —
-        the empty repair, found by replaying, no planning."""
-        start = time.monotonic()
+        the empty repair, found by replaying, no planning (nothing charged)."""
         travel = self.adapter.reaches_goal(observed, rest) if rest else None
         if travel is None:
             return None
-        return Candidate("repair", list(rest), travel, time.monotonic() - start,
+        return Candidate("repair", list(rest), travel, 0.0,
                          "the old plan still reaches the goal from here")
 
     def _repair(self, observed: State, expected: State, rest: Sequence[Action]
@@ -201,13 +208,13 @@ class Replanner:
         base = self.base
         if base is None or not self.uses_planbase:
             return None
-        start = time.monotonic()
         ad, domain = self.adapter, self.adapter.domain
         key = ad.key(observed)
         hit = base.lookup(domain, self.problem_key, key)
+        spent = QUERY_S  # modelled: the queries and the bridges' planning
         if hit is not None:
             found = self._checked("planbase", observed, [parse_action(a) for a in hit.plan],
-                                  time.monotonic() - start, "stored state matches exactly")
+                                  spent, "stored state matches exactly")
             if found is not None:
                 return found
         if not near:
@@ -216,14 +223,16 @@ class Replanner:
         similar = base.nearest(domain, self.problem_key, key, ad.key_distance,
                                self.max_distance, limit=4,
                                candidates=64 if domain == "mixed_pieces" else None)
+        spent += QUERY_S
         for stored in [s for s in similar if s.state_key not in skip][:2]:
             target = ad.decode(stored.state_key)
             res = self._plan(observed, target)
+            spent += res.time_s
             if not res.solved:
                 continue
             plan = ad.join(res.plan, [parse_action(a) for a in stored.plan])
             found = self._checked(
-                "planbase", observed, plan, time.monotonic() - start,
+                "planbase", observed, plan, spent,
                 f"stored state {stored.distance:g} away, bridged in {len(res.plan)} steps")
             if found is not None:
                 return found
@@ -235,7 +244,8 @@ class Replanner:
                step: int | None = None) -> Decision:
         """Choose an alternative for the discrepancy between ``expected`` and ``observed``;
         ``rest`` is what the old plan had left from ``expected``."""
-        start, planned_before = time.monotonic(), self.planning_s
+        start, planned_before, wall_before = time.monotonic(), self.planning_s, \
+            self.planning_wall_s
         self._computed = None
         try:
             _, rest_mm = self.adapter.run(expected, rest)
@@ -246,12 +256,13 @@ class Replanner:
         chosen, why, considered = self._choose(observed, expected, rest, rest_mm, dm, est)
         if chosen is None:
             self._decisions += 1
-            return Decision(None, [], why, dm, est, decision_s=time.monotonic() - start)
+            return Decision(None, [], why, dm, est, decision_wall_s=time.monotonic() - start)
         spent = chosen.planning_s if self.policy == "oracle" else \
             self.planning_s - planned_before
         d = Decision(chosen.alternative, chosen.plan, f"{why}: {chosen.note}", dm, est,
                      chosen.travel_mm, chosen.travel_mm - rest_mm, chosen.planning_s,
-                     time.monotonic() - start, spent, considered)
+                     time.monotonic() - start, spent, considered,
+                     self.planning_wall_s - wall_before)
         self._record(d, step, rest_mm)
         return d
 
@@ -319,8 +330,10 @@ class Replanner:
         is expected to pay against the best candidate in hand
         (:meth:`~vgp.replan.learning.Learner.worth_planning`): where planning takes
         milliseconds and plans differ by hundreds of millimetres it always is; where planning
-        is slow, a good candidate in hand ends the search."""
-        start = time.monotonic()
+        is slow, a good candidate in hand ends the search. The decision budget counts modelled
+        planning time (:mod:`vgp.replan.effort`), so the same alternatives are planned on any
+        machine."""
+        planned_before = self.planning_s
         w = self.time_weight
         learner = self.learner
         thr = learner.thr if learner is not None else math.inf
@@ -349,8 +362,8 @@ class Replanner:
             if cands and learner is not None and not learner.worth_planning(alt, dm, best()):
                 skipped.append(alt)
                 continue
-            if cands and budget is not None and (
-                    time.monotonic() - start + self._last_plan_s.get(alt, 0.0) > budget):
+            if cands and budget is not None and (self.planning_s - planned_before
+                                                 + self._last_plan_s.get(alt, 0.0) > budget):
                 late.append(alt)
                 continue
             if alt == "replan":
