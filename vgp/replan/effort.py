@@ -24,11 +24,14 @@ only (:func:`improve_clock`).
 
 Calibration (once, on the 2-core reference machine, 20 Dec 2026)
 ---------------------------------------------------------------
-``bench/effort_rates.py`` runs ``vgp experiment --symbolic --seed 4 --episodes 3`` and
-records every planner call's counts and wall time; least squares of wall time on
-``1, decisions`` per domain (258 calls: 210 mixed pieces, 48 port) gave about 13 ms +
-0.12 ms a decision on mixed pieces (median call 124 decisions, 25 ms) and 0.4 ms a decision
-on ports (median 85 decisions, 40 ms; the fit is loose there, the calls are few and noisy).
+``bench/effort_rates.py`` runs the experiment of ``vgp experiment --symbolic --seed 4
+--episodes 3`` and records every planner call's counts and wall time. Least squares of wall
+time on ``1, decisions`` per domain (258 calls: 210 mixed pieces, 48 port) gave 13 ms a call
++ 0.12 ms a decision on mixed pieces (median call 124 decisions, 25 ms) and 0.4 ms a
+decision on ports (median 85 decisions, 40 ms; a loose fit, the calls are few and noisy,
+its intercept was not positive). One call constant for both, 10 ms, keeps each domain's
+median call within 10 % of its measured median.
+
 The anytime rates: one second of clocked improvement reached 8,000-13,000 rewrites on the
 experiment's 5x5 boards (after a start-up of about 0.4 s) and 15-24 branch-and-bound
 expansions on its ports; a budget of 10,000 rewrites then took 1.2-1.9 s and one of 20
