@@ -402,6 +402,28 @@ def test_an_empty_file_becomes_a_plan_base(tmp_path: Path) -> None:
         assert pb.lookup("d", "g", "s") is not None
 
 
+def test_a_base_whose_first_page_is_still_in_the_log_is_ours(tmp_path: Path) -> None:
+    # Bases made before the header check got their schema after the switch to WAL: until a
+    # checkpoint, the file's own header does not carry our application_id yet.
+    from vgp.replan.planbase import _SCHEMA
+
+    db = tmp_path / "p.sqlite"
+    c = sqlite3.connect(db, isolation_level=None)
+    c.execute("PRAGMA journal_mode = WAL")
+    c.execute("PRAGMA wal_autocheckpoint = 0")
+    c.execute("BEGIN")
+    for statement in _SCHEMA.split(";"):
+        if statement.strip():
+            c.execute(statement)
+    c.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+    c.execute("PRAGMA user_version = 1")
+    c.execute("COMMIT")
+    assert db.read_bytes()[68:72] == b"\0\0\0\0"  # not in the file's header yet
+    with PlanBase(db) as pb:
+        assert pb.store_path("d", "g", [("s", [], 0.0)]) == 1
+    c.close()
+
+
 def test_newer_schema_is_refused(tmp_path: Path) -> None:
     db = tmp_path / "p.sqlite"
     PlanBase(db).close()
