@@ -264,7 +264,7 @@ def _planning_s(run: Run, data: dict[str, Any] | None) -> float | None:
     elif run.config == "run":
         t = data.get("planning_wall_s", data.get("planning_time_s"))
     else:
-        t = data.get("time_wall_s", data.get("time_s"))  # vgp solve: renamed in issue 15
+        t = data.get("time_s")
     return float(t) if isinstance(t, int | float) else None
 
 

@@ -33,7 +33,7 @@ def test_solve_json_keys_and_validated_cost(capsys: pytest.CaptureFixture[str]) 
     code, out, _ = run(capsys, "solve", DEMO, "--json")
     assert code == 0
     d = json.loads(out)
-    assert {"status", "planner", "plan", "cost", "valid", "time_wall_s", "nodes"} <= set(d)
+    assert {"status", "planner", "plan", "cost", "valid", "time_s", "nodes"} <= set(d)
     assert d["status"] == "solved" and d["valid"] is True and d["planner"] == "gps"
     assert isinstance(d["cost"], int) and d["cost"] > 0
 
@@ -256,7 +256,7 @@ def test_a_lifted_descent_that_gives_up_proves_nothing(
     d = json.loads(out)
     assert code == 0 and d["status"] == "solved" and d["valid"]
     assert d["strategy"] == "dfs" and "no applicable action" in d["lifted"]
-    assert d["time_wall_s"] >= d["lifted_wall_s"] > 0
+    assert d["time_s"] >= d["lifted_wall_s"] > 0
 
 
 def test_port_anytime_starts_from_the_plain_plan(capsys: pytest.CaptureFixture[str]) -> None:

@@ -1,6 +1,7 @@
 """The same command with the same seed (or budget) twice gives the same answer (issue 15
 class 7): identical JSON apart from the clock readings, which are named ``*_wall_s`` /
-``*_wall_ms`` (or ``wall_s``) and dropped here by that name, and the same monitor lines.
+``*_wall_ms`` (or ``wall_s``; ``vgp solve``'s whole-command ``time_s``, a name the
+command-line contract fixes) and dropped here by that name, and the same monitor lines.
 
 Each run is a process of its own, so string hashing (``PYTHONHASHSEED``) differs between the
 two as it would between two users' runs."""
@@ -20,11 +21,14 @@ MIXED = ROOT / "problems" / "mixed_pieces" / "tiny.yaml"
 PORT = ROOT / "problems" / "port" / "small.yaml"
 
 
+CLOCK_NAMES = {"time_s"}  # vgp solve's whole-command time
+
+
 def without_wall_times(value: Any) -> Any:
     """``value`` with every field named as a clock reading dropped, at any depth."""
     if isinstance(value, dict):
         return {k: without_wall_times(v) for k, v in value.items()
-                if "wall" not in k.split("_")}
+                if "wall" not in k.split("_") and k not in CLOCK_NAMES}
     if isinstance(value, list):
         return [without_wall_times(v) for v in value]
     return value
@@ -51,7 +55,7 @@ def twice(*args: str | Path, db: Path | None = None) -> list[subprocess.Complete
 
 
 def test_the_filter_drops_clock_readings_by_name_only() -> None:
-    data = {"wall_s": 1.0, "time_wall_s": 2.0, "decision_wall_ms_max": 3.0, "cost": 4,
+    data = {"wall_s": 1.0, "time_s": 2.0, "decision_wall_ms_max": 3.0, "cost": 4,
             "planning_time_s": 5.0, "walls": 6, "nested": [{"planning_wall_s": 7.0, "x": 8}]}
     assert without_wall_times(data) == {"cost": 4, "planning_time_s": 5.0, "walls": 6,
                                         "nested": [{"x": 8}]}
@@ -61,7 +65,7 @@ def test_solve_with_an_anytime_budget(tmp_path: Path) -> None:
     for scenario in (MIXED, PORT):
         a, b = twice("solve", scenario, "--anytime-budget", "300", "--json")
         first, second = json.loads(a.stdout), json.loads(b.stdout)
-        assert first["status"] == "solved" and "time_wall_s" in first
+        assert first["status"] == "solved" and "time_s" in first
         assert without_wall_times(first) == without_wall_times(second)
 
 

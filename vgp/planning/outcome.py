@@ -29,12 +29,13 @@ class Outcome:
         return self.status is Status.SOLVED
 
     def to_json(self) -> dict[str, Any]:
-        # Clock readings are named *_wall_s, so that what a seed or a budget reproduces (all
-        # the rest) can be compared by dropping them by name.
+        # Clock readings are named *_wall_s (and time_s, the command's whole time, a name the
+        # command-line contract fixes), so that what a seed or a budget reproduces (all the
+        # rest) can be compared by dropping them by name.
         return {
             "status": str(self.status), "planner": self.planner,
             "plan": [str(a) for a in self.plan], "cost": self.cost, "valid": self.valid,
-            "time_wall_s": round(self.time_s, 4), "nodes": self.nodes,
+            "time_s": round(self.time_s, 4), "nodes": self.nodes,
             **({"message": self.message} if self.message else {}), **self.extra,
         }
 
