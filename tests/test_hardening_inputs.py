@@ -361,3 +361,11 @@ def test_generate_writes_only_cell_sizes_its_loader_reads(
         main(["generate", kind, "--cell-size", value])
     err = capsys.readouterr().err
     assert stop.value.code == 2 and len(err.splitlines()) == 1 and "--cell-size" in err
+
+
+@pytest.mark.parametrize("command", [["stats"], ["run", "--symbolic", str(TINY)]])
+def test_plan_base_that_is_a_fifo_is_refused_without_blocking(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path, command: list[str]) -> None:
+    fifo = _fifo(tmp_path, "base.sqlite")
+    msg = refused(capsys, [*command, "--db", fifo], f"vgp: error: {fifo}", located=False)
+    assert msg.endswith("is a FIFO (named pipe), not a regular file")

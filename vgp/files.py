@@ -37,6 +37,20 @@ def _refuse_special(mode: int, path: Path) -> None:
         raise InputError("not a regular file", path)
 
 
+def not_regular(path: str | Path) -> str | None:
+    """Why an existing ``path`` is no regular file (``"is a FIFO ..."``), or None when it is
+    one or does not exist; from ``stat`` alone, so it never blocks."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return None
+    try:
+        _refuse_special(mode, Path(path))
+    except InputError as e:
+        return e.message
+    return None
+
+
 def _too_large(size: int, limit: int, path: Path) -> InputError:
     return InputError(f"file too large: {size} bytes (the limit is {limit} bytes)", path)
 

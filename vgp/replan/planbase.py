@@ -67,6 +67,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vgp.errors import VgpError
+from vgp.files import not_regular
 
 APPLICATION_ID = 0x76677062  # b"vgpb" as a big-endian int, stored in the SQLite header
 SCHEMA_VERSION = 1
@@ -232,6 +233,8 @@ class PlanBase:
         """Refuse, from the header alone, any existing non-empty file that is not ours."""
         if self.path.is_dir():
             raise PlanBaseError(self.path, "is a directory, not a plan base file")
+        if (special := not_regular(self.path)) is not None:  # a FIFO's open would block
+            raise PlanBaseError(self.path, special)
         try:
             with self.path.open("rb") as f:
                 head = f.read(_HEADER_SIZE)
