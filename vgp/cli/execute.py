@@ -69,7 +69,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    "vacuum, drift. Default: none")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--time-limit", type=positive_float, default=60.0, metavar="S",
-                   help="planning seconds (default 60)")
+                   help="planning seconds, loading included, after start-up (default 60)")
     p.add_argument("--fps", type=positive_float, default=10.0, help="video frames per simulated "
                    "second, played back at that rate (default 10; each frame renders both "
                    "cameras, about 60 ms at 480x360)")
@@ -122,11 +122,13 @@ def _plan_file(path: str) -> tuple[list[Action], list[int], float | None]:
     return plan, lines, cost
 
 
-def _solve(scenario: Scenario, time_limit: float) -> Any:
-    """The plan ``vgp solve SCENARIO --time-limit T`` gives: the one planning path."""
+def _solve(scenario: Scenario, time_limit: float, started: float | None = None) -> Any:
+    """The plan ``vgp solve SCENARIO --time-limit T`` gives: the one planning path, its limit
+    counted from ``started`` (loading included)."""
     from vgp.planning import PlanOptions, load_scenario_problem, plan
 
-    return plan(load_scenario_problem(scenario), PlanOptions(time_limit=time_limit))
+    return plan(load_scenario_problem(scenario, time_limit), PlanOptions(time_limit=time_limit),
+                started=started)
 
 
 # ---- frames --------------------------------------------------------------------------------
@@ -209,7 +211,9 @@ def run_execute(args: argparse.Namespace) -> int:
     from vgp.model.mixed_pieces import MixedPiecesScenario
     from vgp.model.port import PortScenario
     from vgp.planning import load_scenario
+    from vgp.planning.budget import start_clock
 
+    started = start_clock()
     scenario = load_scenario(args.scenario)
     if not isinstance(scenario, MixedPiecesScenario | PortScenario):
         raise InputError(f"execute runs mixed_pieces and port scenarios, not "
@@ -222,7 +226,7 @@ def run_execute(args: argparse.Namespace) -> int:
         plan, lines, planned_cost = _plan_file(args.plan)
         planner = {"source": args.plan}
     else:
-        outcome = _solve(scenario, args.time_limit)
+        outcome = _solve(scenario, args.time_limit, started)
         planner = {"source": "gps", "status": str(outcome.status),
                    "time_s": round(outcome.time_s, 3)}
         if not outcome.solved:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -23,11 +22,12 @@ def options_from(args: argparse.Namespace) -> PlanOptions:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    started = time.monotonic()
     from vgp.model.plan import format_plan
     from vgp.planning import load, plan
+    from vgp.planning.budget import start_clock
 
-    out = plan(load(args.inputs), options_from(args), started=started)
+    started = start_clock()  # the limit and time_s: all but start-up
+    out = plan(load(args.inputs, args.time_limit), options_from(args), started=started)
     if args.trace and out.trace is not None:
         from vgp.rules import format_trace
 
@@ -76,7 +76,11 @@ def add_parser(sub: Any) -> None:
     s.add_argument("--trace", action="store_true",
                    help="print every decision: candidates and the rules that fired")
     s.add_argument("--time-limit", type=positive_float, default=60.0, metavar="S",
-                   help="seconds (default 60)")
+                   help="seconds for the whole command after start-up (the interpreter "
+                   "and library imports): loading, grounding, search, improvement, "
+                   "validation (unified-planning where its estimate fits, else vgp's "
+                   "replay) and writing; an input that cannot load in time is refused up "
+                   "front, exit 2 (default 60)")
     s.add_argument("--anytime", action="store_true",
                    help="gps: start from the plan the same command without --anytime "
                    "gives, and keep improving it until the time limit: with rules that "
@@ -89,6 +93,8 @@ def add_parser(sub: Any) -> None:
                    "the branch and bound: N expansions), so the plan does not depend on "
                    "the machine's load when the time limit is not reached first")
     s.add_argument("-o", "--output", metavar="PLAN", help="write the plan to PLAN")
-    s.add_argument("--json", action="store_true", help="print one JSON object")
+    s.add_argument("--json", action="store_true",
+                   help="print one JSON object (time_s: the whole command's seconds after "
+                   "start-up, loading and validation included)")
     s.set_defaults(func=cmd_solve)
 

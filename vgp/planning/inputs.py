@@ -18,6 +18,7 @@ from vgp.model.plan import Action
 from vgp.model.problem import ProblemData
 from vgp.model.yamlio import YamlDoc, load_yaml
 from vgp.pddl import parse_domain, parse_problem
+from vgp.planning import budget
 
 DOMAINS_DIR = Path(__file__).resolve().parent.parent.parent / "domains"
 
@@ -112,6 +113,11 @@ class Problem:
         """A unified-planning problem object (no files: no domain rules by default)."""
         return cls(None, task_from_up(up_problem), _up=up_problem)
 
+    @property
+    def read_by_up(self) -> bool:
+        """Whether unified-planning's problem is already read (PDDL inputs)."""
+        return self._up is not None
+
     def up_problem(self) -> Any:
         """The full unified-planning problem (parsed from PDDL text when built from data)."""
         if self._up is None:
@@ -156,18 +162,21 @@ def _parse_text(domain_path: Path, problem_text: str) -> Any:
         return parse_problem(domain_path, p)
 
 
-def load(inputs: list[str] | list[Path]) -> Problem:
-    """``[SCENARIO.yaml]`` or ``[DOMAIN.pddl, PROBLEM.pddl]``."""
+def load(inputs: list[str] | list[Path], time_limit: float | None = None) -> Problem:
+    """``[SCENARIO.yaml]`` or ``[DOMAIN.pddl, PROBLEM.pddl]``; refused (InputError) where
+    loading alone would exceed ``time_limit`` [s] or the memory cap (:mod:`budget`)."""
     if len(inputs) == 1:
         sc = load_scenario(inputs[0])
-        return Problem.from_data(domain_file(sc.domain), sc.problem(), sc)
+        return load_scenario_problem(sc, time_limit)
     if len(inputs) == 2:
+        budget.check_pddl_files([Path(p) for p in inputs], time_limit)
         up = parse_problem(inputs[0], inputs[1])
         task = task_from_up(up)
         return Problem(Path(inputs[0]), task, problem_path=Path(inputs[1]), _up=up)
     raise InputError("give a scenario file, or a domain and a problem file")
 
 
-def load_scenario_problem(scenario: Scenario) -> Problem:
-    """The problem of an already loaded scenario."""
+def load_scenario_problem(scenario: Scenario, time_limit: float | None = None) -> Problem:
+    """The problem of an already loaded scenario (refused as :func:`load` says)."""
+    budget.check_scenario(scenario, time_limit)
     return Problem.from_data(domain_file(scenario.domain), scenario.problem(), scenario)

@@ -24,6 +24,7 @@ otherwise                                 ground, then dfs (with rules) or gbfs 
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, replace
 from typing import Any
@@ -32,9 +33,10 @@ from vgp.errors import PlanningError
 from vgp.gps.engine import improve_plan
 from vgp.gps.engine import plan as search
 from vgp.gps.ground import GroundTask
+from vgp.gps.replay import replay
 from vgp.gps.search import SearchResult
 from vgp.gps.task import gc_paused
-from vgp.planning import lifted
+from vgp.planning import budget, lifted
 from vgp.planning.fd import plan_fd
 from vgp.planning.inputs import Problem
 from vgp.planning.options import PlanOptions
@@ -77,12 +79,16 @@ def plan(problem: Problem, options: PlanOptions | None = None,
     session = session or _SESSION
     start = time.monotonic() if started is None else started
     deadline = None if options.time_limit is None else start + options.time_limit
+    # Validation fits in the limit: its estimate is kept back from search and improvement.
+    reserve = 0.0 if not options.validate else budget.validation_reserve(
+        _validation_estimate(problem, len(problem.task.goal)), options.time_limit)
+    search_deadline = None if deadline is None else deadline - reserve
     if options.planner != "gps":
-        out = plan_fd(problem, _left(deadline), options.planner)
+        out = plan_fd(problem, _left(search_deadline), options.planner)
     else:
-        out = _plan_gps(problem, options, session, deadline)
+        out = _plan_gps(problem, options, session, search_deadline)
     if options.validate:
-        _validate(problem, out)
+        _validate(problem, out, deadline)
     out.time_s = time.monotonic() - start
     return out
 
@@ -211,10 +217,24 @@ def _improve(problem: Problem, found: _Found, rules: RuleSet | None,
     return found
 
 
-def _validate(problem: Problem, out: Outcome) -> None:
+def _validate(problem: Problem, out: Outcome, deadline: float | None = None) -> None:
     """Unified-planning's verdict on a ground plan (lifted plans carry the replay's); the
-    reported cost is the validator's."""
+    reported cost is the validator's. Where its estimate does not fit in the time left, vgp's
+    task-level replay checks the plan instead, and ``validation`` says why."""
     if not out.solved or out.extra.get("validated_by") == "vgp replay":
+        return
+    estimate = _validation_estimate(problem, len(out.plan))
+    left = _left(deadline, math.inf)
+    if estimate > left:
+        ok, cost, why = replay(problem.task, out.plan)
+        out.valid = ok
+        out.extra["validated_by"] = "vgp replay"
+        out.extra["validation"] = (f"unified-planning's estimated {estimate:.2g} s did not fit "
+                                   f"in the {left:.2g} s left")
+        if ok:
+            out.cost = cost
+        else:
+            out.status, out.message = Status.ERROR, f"invalid plan: {why}"
         return
     verdict = validate(problem.validation_problem(out.plan), out.plan)
     out.verdict, out.valid = verdict, verdict.valid
@@ -223,6 +243,17 @@ def _validate(problem: Problem, out: Outcome) -> None:
         out.extra["validated_by"] = "unified-planning"
     else:
         out.status, out.message = Status.ERROR, verdict.describe()
+
+
+def _validation_estimate(problem: Problem, steps: int) -> float:
+    """unified-planning's estimated seconds to validate ``steps`` actions on ``problem``: a
+    problem read from PDDL is already read; one from data is written and read again."""
+    if problem.read_by_up:
+        return budget.validation_s(0, 0, steps)
+    domain = problem.domain_path.stat().st_size if problem.domain_path else 0
+    task = problem.task
+    return budget.validation_s(domain, len(task.objects) + len(task.init) + len(task.goal)
+                               + steps, steps)
 
 
 def _left(deadline: float | None, default: float | None = None) -> Any:

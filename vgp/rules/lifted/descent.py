@@ -446,9 +446,12 @@ def plan_lifted(task: Task, rules: RuleSet | None, time_limit: float | None = No
                 commit: bool = False) -> LiftedResult:
     """Plan ``task`` without grounding (see the module's docstring); the plan is replayed."""
     with gc_paused():  # many small acyclic objects: the collector's passes would double it
+        start = time.monotonic()
         lp = LiftedPlanner(task, rules)
+        # the limit counts the planner's set-up (a 200x200 board's indexes) too
+        left = None if time_limit is None else max(0.0, time_limit - (time.monotonic() - start))
         try:
-            return lp.solve(time_limit, commit=commit)
+            return lp.solve(left, commit=commit)
         finally:
             lp.close()
 
