@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from vgp.errors import InputError
-from vgp.model.problem import FunctionKey, ProblemData
+from vgp.model.problem import FunctionKey, ProblemData, pddl_number
 from vgp.model.yamlio import YamlDoc
 
 BLACK_LETTERS = "AVSKPF"
@@ -139,6 +139,18 @@ class CellDistances(Mapping[FunctionKey, float]):
     def __len__(self) -> int:
         n = self._sc.rows * self._sc.cols
         return n * (n - 1)
+
+    def pddl_lines(self) -> Iterator[str]:
+        """The table as PDDL ``(= (dist a b) v)`` lines, in :meth:`__iter__`'s order, one
+        piece per origin cell: the values formatted once per offset, not once per pair."""
+        names, rows, cols = self._names(), self._sc.rows, self._sc.cols
+        text = [[pddl_number(v) for v in row] for row in self._by_abs_offset()]
+        for r0 in range(rows):
+            for c0 in range(cols):
+                head = f"    (= (dist {names[r0][c0]} "
+                yield "".join(f"{head}{names[r][c]}) {text[abs(r - r0)][abs(c - c0)]})\n"
+                              for r in range(rows) for c in range(cols)
+                              if r != r0 or c != c0)
 
     def _geometry(self) -> tuple[int, int, float]:
         return self._sc.rows, self._sc.cols, self._sc.cell_size
