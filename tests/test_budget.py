@@ -1,0 +1,168 @@
+"""Time and memory bounded by ``--time-limit`` (issue 15, class 5): what cannot fit is refused
+up front with the size it needs (exit 2, one line), validation fits in the limit, ``time_s``
+covers loading, and export-pddl writes large boards as fast text. The assertions are on sizes
+and budgets; clocks only as generous safety nets."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import ROOT, write
+from vgp.cli import main
+from vgp.model.mixed_pieces import CellDistances
+from vgp.model.problem import _fact
+from vgp.pddl import parse_problem
+from vgp.planning import PlanOptions, budget, load, load_scenario, plan
+
+TINY = ROOT / "problems/mixed_pieces/tiny.yaml"
+PORT = ROOT / "problems/port/small.yaml"
+MP_DOMAIN = ROOT / "domains/mixed_pieces.pddl"
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def port(tmp_path: Path, max_height: int) -> Path:
+    text = PORT.read_text(encoding="utf-8").replace("max_height: 3 ",
+                                                    f"max_height: {max_height} ")
+    assert f"max_height: {max_height} " in text
+    return write(tmp_path / f"port{max_height}.yaml", text)
+
+
+def board(tmp_path: Path, rows: int, cols: int) -> Path:
+    grid = "\n".join("  " + " ".join("." * cols) for _ in range(rows))
+    return write(tmp_path / f"b{rows}x{cols}.yaml",
+                 f"domain: mixed_pieces\ncell_size: 0.05\narm: [0, 0]\ninitial: |\n{grid}\n"
+                 f"goal: |\n{grid}\n")
+
+
+def one_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+@pytest.mark.parametrize("limit", ["1", "60"])
+def test_a_huge_port_is_refused_with_the_memory_it_needs(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path, limit: str) -> None:
+    path = port(tmp_path, 100_000_000)
+    t0 = time.monotonic()
+    code, out, err = run(capsys, "solve", "--time-limit", limit, str(path))
+    assert time.monotonic() - t0 < 30  # safety net: it used to take 1.1 GB and time out
+    line = one_line(err)
+    assert code == 2 and out == ""
+    assert line.startswith(f"{path}: a port of 2 bays x 100000000 tiers x 4 columns has "
+                           "800,000,000 slots")
+    assert "GB of memory; the cap is 4 GB" in line
+
+
+def test_a_port_that_cannot_load_in_the_limit_is_refused_and_fits_a_longer_one(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = port(tmp_path, 100)  # 800 slots: 640,000 move costs
+    sc = load_scenario(path)
+    _, seconds, _ = budget.scenario_size(sc)
+    assert seconds == pytest.approx(640_000 * budget.PORT_ENTRY_S)
+    code, _, err = run(capsys, "solve", "--time-limit", "1", str(path))
+    assert code == 2
+    assert "move-cost table of 6.4e+05 entries: it needs about 3.2 s to load; the time " \
+           "limit is 1 s" in one_line(err)
+    budget.check_scenario(sc, 60.0)  # no refusal where it fits
+
+
+def test_pddl_files_too_large_to_read_in_the_limit_are_refused(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    text = (ROOT / "benchmarks/ipc/blocks/probBLOCKS-4-0.pddl").read_text(encoding="utf-8")
+    big = write(tmp_path / "p.pddl", text + ";" * 1_000_000 + "\n")  # 1 MB: about 2 s
+    code, _, err = run(capsys, "solve", "--time-limit", "1",
+                       str(ROOT / "benchmarks/ipc/blocks/domain.pddl"), str(big))
+    assert code == 2
+    line = one_line(err)
+    assert line.startswith(f"{big}: ") and "bytes of PDDL: it needs about 2 s" in line
+
+
+def test_export_of_a_huge_board_is_refused_with_its_size(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = board(tmp_path, 300, 300)
+    t0 = time.monotonic()
+    code, out, err = run(capsys, "export-pddl", str(path), "-o", str(tmp_path / "o.pddl"))
+    assert time.monotonic() - t0 < 60  # safety net: it did not finish in 30 s
+    assert code == 2 and out == ""
+    line = one_line(err)
+    assert "a 300x300 board has 90,000 cells: its PDDL problem has 8,099,910,000 function " \
+           "values, about" in line and "GB of text; the cap is 1 GB (--max-bytes)" in line
+    assert not (tmp_path / "o.pddl").exists()
+
+
+def test_export_refuses_what_it_cannot_write_in_the_limit(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = board(tmp_path, 1, 5000)  # 25 million distances, 0.8 GB
+    code, _, err = run(capsys, "export-pddl", "--time-limit", "1", str(path))
+    assert code == 2
+    assert "its PDDL problem has 24,995,000 function values" in one_line(err)
+    assert "s to write;" in err
+
+
+def test_export_writes_a_large_board_as_its_estimate_says_and_unified_planning_reads_it(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    code, _, _ = run(capsys, "generate", "mixed-pieces", "--rows", "20", "--cols", "20",
+                     "--blocks", "40", "-o", str(tmp_path / "b.yaml"))
+    assert code == 0
+    data = load_scenario(tmp_path / "b.yaml").problem()
+    out = tmp_path / "b.pddl"
+    assert run(capsys, "export-pddl", str(tmp_path / "b.yaml"), "-o", str(out))[0] == 0
+    size = out.stat().st_size
+    assert size == pytest.approx(data.pddl_bytes(), rel=0.1)
+    # the fast distance lines are the generic ones, entry by entry
+    table = data.functions
+    assert isinstance(table, CellDistances)
+    assert "".join(table.pddl_lines()) == "".join(_fact(k, v) for k, v in table.items())
+    small = tmp_path / "tiny.pddl"
+    assert run(capsys, "export-pddl", str(TINY), "-o", str(small))[0] == 0
+    up = parse_problem(MP_DOMAIN, small)
+    tiny = load([str(TINY)])
+    assert len(up.all_objects) == len(tiny.task.objects)
+    assert len(up.explicit_initial_values) >= len(tiny.task.init)
+    assert len(up.goals) == 1
+
+
+def test_time_s_covers_loading(capsys: pytest.CaptureFixture[str],
+                               monkeypatch: pytest.MonkeyPatch) -> None:
+    import vgp.planning
+
+    real = vgp.planning.load
+
+    def slow_load(*args: object, **kw: object) -> object:
+        time.sleep(0.3)
+        return real(*args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(vgp.planning, "load", slow_load)
+    code, out, _ = run(capsys, "solve", "--json", str(TINY))
+    assert code == 0 and json.loads(out)["time_s"] >= 0.3
+
+
+def test_validation_that_cannot_fit_is_the_replay_and_says_so(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    problem = load([str(TINY)])
+    checked = plan(problem, PlanOptions(time_limit=60.0))
+    assert checked.extra["validated_by"] == "unified-planning"
+    monkeypatch.setattr(budget, "VALIDATE_S_PER_STEP", 1e6)  # no limit leaves room for it
+    out = plan(load([str(TINY)]), PlanOptions(time_limit=60.0))
+    assert out.solved and out.valid and out.extra["validated_by"] == "vgp replay"
+    assert out.extra["validation"].startswith("unified-planning's estimated ")
+    assert out.cost == checked.cost and out.plan == checked.plan
+
+
+def test_the_validation_reserve_is_its_estimate_where_it_fits_its_share() -> None:
+    assert budget.validation_reserve(0.2, 1.0) == 0.2
+    assert budget.validation_reserve(0.5, 1.0) == 0.0  # the replay will check instead
+    assert budget.validation_reserve(5.0, None) == 0.0
+    assert budget.validation_s(1000, 10, 10) == pytest.approx(
+        1000 * budget.VALIDATE_S_PER_DOMAIN_BYTE + 10 * budget.VALIDATE_S_PER_ELEMENT
+        + 10 * budget.VALIDATE_S_PER_STEP)
