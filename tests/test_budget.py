@@ -69,22 +69,52 @@ def test_a_port_that_cannot_load_in_the_limit_is_refused_and_fits_a_longer_one(
     sc = load_scenario(path)
     _, seconds, _ = budget.scenario_size(sc)
     assert seconds == pytest.approx(640_000 * budget.PORT_ENTRY_S)
+    seconds += (ROOT / "domains/port.pddl").stat().st_size * budget.PDDL_READ_S_PER_BYTE
     code, _, err = run(capsys, "solve", "--time-limit", "1", str(path))
     assert code == 2
-    assert "move-cost table of 6.4e+05 entries: it needs about 3.2 s to load; the time " \
-           "limit is 1 s" in one_line(err)
+    assert (f"move-cost table of 6.4e+05 entries: it needs about {seconds:.3g} s to load; the "
+            "time limit is 1 s") in one_line(err)
     budget.check_scenario(sc, 60.0)  # no refusal where it fits
+
+
+def test_a_board_file_too_large_to_read_in_the_limit_is_refused_before_reading(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    path = board(tmp_path, 500, 500)
+    size = path.stat().st_size
+    for command in (["solve"], ["export-pddl"]):
+        code, _, err = run(capsys, *command, "--time-limit", "1", str(path))
+        assert code == 2
+        assert one_line(err) == (f"{path}: a scenario of {size:,} bytes needs about "
+                                 f"{size * budget.YAML_S_PER_BYTE:.3g} s to read; the time "
+                                 "limit is 1 s")
+
+
+def test_a_rule_file_that_cannot_be_read_in_what_loading_leaves_is_refused(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from vgp.errors import InputError
+    from vgp.planning import PlanningSession
+    from vgp.planning.plan import check_fits
+
+    problem = load([str(TINY)])
+    session = PlanningSession()
+    monkeypatch.setattr(budget, "RULES_READ_S_PER_BYTE", 1.0)  # seconds a byte
+    with pytest.raises(InputError, match=r"reading the rule file needs about .* s; loading "
+                       r"took .* s of the 1 s time limit"):
+        check_fits(problem, PlanOptions(time_limit=1.0), time.monotonic(), session)
+    check_fits(problem, PlanOptions(time_limit=1.0, rules=None), time.monotonic(), session)
 
 
 def test_pddl_files_too_large_to_read_in_the_limit_are_refused(
         capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     text = (ROOT / "benchmarks/ipc/blocks/probBLOCKS-4-0.pddl").read_text(encoding="utf-8")
-    big = write(tmp_path / "p.pddl", text + ";" * 1_000_000 + "\n")  # 1 MB: about 2 s
-    code, _, err = run(capsys, "solve", "--time-limit", "1",
-                       str(ROOT / "benchmarks/ipc/blocks/domain.pddl"), str(big))
+    big = write(tmp_path / "p.pddl", text + ";" * 100_000 + "\n")  # 100 kB: about 5 s
+    domain = ROOT / "benchmarks/ipc/blocks/domain.pddl"
+    code, _, err = run(capsys, "solve", "--time-limit", "1", str(domain), str(big))
     assert code == 2
-    line = one_line(err)
-    assert line.startswith(f"{big}: ") and "bytes of PDDL: it needs about 2 s" in line
+    total = big.stat().st_size + domain.stat().st_size
+    assert one_line(err) == (f"{big}: {total:,} bytes of PDDL: it needs about "
+                             f"{total * budget.PDDL_READ_S_PER_BYTE:.3g} s to load; the time "
+                             "limit is 1 s")
 
 
 def test_export_of_a_huge_board_is_refused_with_its_size(

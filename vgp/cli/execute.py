@@ -126,9 +126,13 @@ def _solve(scenario: Scenario, time_limit: float, started: float | None = None) 
     """The plan ``vgp solve SCENARIO --time-limit T`` gives: the one planning path, its limit
     counted from ``started`` (loading included)."""
     from vgp.planning import PlanOptions, load_scenario_problem, plan
+    from vgp.planning.plan import check_fits
 
-    return plan(load_scenario_problem(scenario, time_limit), PlanOptions(time_limit=time_limit),
-                started=started)
+    problem = load_scenario_problem(scenario, time_limit)
+    options = PlanOptions(time_limit=time_limit)
+    if started is not None:
+        check_fits(problem, options, started)
+    return plan(problem, options, started=started)
 
 
 # ---- frames --------------------------------------------------------------------------------

@@ -20,6 +20,7 @@ def cmd_export_pddl(args: argparse.Namespace) -> int:
     started = time.monotonic()
     from vgp.planning import budget, load_scenario
 
+    budget.check_file(args.scenario, args.time_limit)
     sc = load_scenario(args.scenario)
     budget.check_scenario(sc, args.time_limit)
     data = sc.problem()

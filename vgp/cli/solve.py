@@ -25,9 +25,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from vgp.model.plan import format_plan
     from vgp.planning import load, plan
     from vgp.planning.budget import start_clock
+    from vgp.planning.plan import check_fits
 
     started = start_clock()  # the limit and time_s: all but start-up
-    out = plan(load(args.inputs, args.time_limit), options_from(args), started=started)
+    problem, options = load(args.inputs, args.time_limit), options_from(args)
+    check_fits(problem, options, started)
+    out = plan(problem, options, started=started)
     if args.trace and out.trace is not None:
         from vgp.rules import format_trace
 

@@ -27,10 +27,14 @@ MEMORY_CAP_BYTES = 4 * 10**9  # what one command may build; the larger inputs ar
 PORT_ENTRY_S = 5e-6
 PORT_ENTRY_BYTES = 250  # a dict entry, its key tuples and its value
 # A board loads, becomes a task and is sized in time linear in its cells.
-BOARD_CELL_S = 1e-5
+BOARD_CELL_S = 2e-5
 BOARD_CELL_BYTES = 2000  # the cell's facts, names, distance offsets and indexes
-# unified-planning's reader (pyparsing): seconds per byte of PDDL text.
-PDDL_READ_S_PER_BYTE = 2e-6
+# unified-planning's reader (pyparsing): seconds per byte of PDDL text (domains/port.pddl,
+# 10.6 kB: 0.5 s idle, 1.5 s on a loaded machine); vgp's rule reader per byte of rules.
+PDDL_READ_S_PER_BYTE = 5e-5
+RULES_READ_S_PER_BYTE = 3e-5
+# YAML scenarios: seconds per byte read and checked (a 500x500 board's 1 MB: 2 s).
+YAML_S_PER_BYTE = 2e-6
 # unified-planning's validation of a ground plan: it reads the domain and the problem (cost
 # table cut to the plan's entries), then steps through the plan.
 VALIDATE_S_PER_DOMAIN_BYTE = 5e-5
@@ -80,11 +84,33 @@ def scenario_size(sc: Scenario) -> tuple[str, float, float]:
     return ("the scenario", 0.0, 0.0)
 
 
-def check_scenario(sc: Scenario, time_limit: float | None) -> None:
-    """Refuse ``sc`` (InputError, exit 2) where building its problem would exceed the time
-    limit or the memory cap."""
+def check_scenario(sc: Scenario, time_limit: float | None, domain: Path | None = None
+                   ) -> None:
+    """Refuse ``sc`` (InputError, exit 2) where building its problem (and reading its PDDL
+    ``domain``) would exceed the time limit or the memory cap."""
     what, seconds, nbytes = scenario_size(sc)
+    if domain is not None and domain.is_file():
+        seconds += domain.stat().st_size * PDDL_READ_S_PER_BYTE
     _refuse(what, seconds, nbytes, time_limit, sc.path)
+
+
+def check_file(path: str | Path, time_limit: float | None) -> None:
+    """Refuse a scenario file whose reading alone would exceed the time limit."""
+    p = Path(path)
+    size = p.stat().st_size if p.is_file() else 0
+    if time_limit is not None and size * YAML_S_PER_BYTE > time_limit:
+        raise InputError(f"a scenario of {size:,} bytes needs about "
+                         f"{size * YAML_S_PER_BYTE:.3g} s to read; the time limit is "
+                         f"{time_limit:g} s", p)
+
+
+def check_rules(path: Path, time_limit: float, used: float) -> None:
+    """Refuse a rule file whose reading would not fit in what ``used`` seconds leave of the
+    time limit."""
+    seconds = path.stat().st_size * RULES_READ_S_PER_BYTE if path.is_file() else 0.0
+    if seconds > time_limit - used:
+        raise InputError(f"reading the rule file needs about {seconds:.2g} s; loading took "
+                         f"{used:.2g} s of the {time_limit:g} s time limit", path)
 
 
 def check_pddl_files(paths: list[Path], time_limit: float | None) -> None:

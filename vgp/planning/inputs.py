@@ -166,6 +166,7 @@ def load(inputs: list[str] | list[Path], time_limit: float | None = None) -> Pro
     """``[SCENARIO.yaml]`` or ``[DOMAIN.pddl, PROBLEM.pddl]``; refused (InputError) where
     loading alone would exceed ``time_limit`` [s] or the memory cap (:mod:`budget`)."""
     if len(inputs) == 1:
+        budget.check_file(inputs[0], time_limit)
         sc = load_scenario(inputs[0])
         return load_scenario_problem(sc, time_limit)
     if len(inputs) == 2:
@@ -178,5 +179,6 @@ def load(inputs: list[str] | list[Path], time_limit: float | None = None) -> Pro
 
 def load_scenario_problem(scenario: Scenario, time_limit: float | None = None) -> Problem:
     """The problem of an already loaded scenario (refused as :func:`load` says)."""
-    budget.check_scenario(scenario, time_limit)
-    return Problem.from_data(domain_file(scenario.domain), scenario.problem(), scenario)
+    domain = domain_file(scenario.domain)
+    budget.check_scenario(scenario, time_limit, domain)
+    return Problem.from_data(domain, scenario.problem(), scenario)

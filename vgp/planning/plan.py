@@ -50,6 +50,9 @@ from vgp.rules.ast import RuleSet
 # grounding or search not finish by then (a 3x4 bay under load: grounding took the whole
 # second, the descent has a plan in milliseconds).
 RESCUE_SHARE = 0.1
+# Before a plan is found, validation's reserve assumes this many steps a goal (boards: pick,
+# move, place, move; ports: a few relocations a retrieval).
+PLAN_STEPS_PER_GOAL = 4
 # A budget run without a time limit still ends: the clock it is given [s].
 BUDGET_CLOCK_S = 3600.0
 
@@ -81,7 +84,8 @@ def plan(problem: Problem, options: PlanOptions | None = None,
     deadline = None if options.time_limit is None else start + options.time_limit
     # Validation fits in the limit: its estimate is kept back from search and improvement.
     reserve = 0.0 if not options.validate else budget.validation_reserve(
-        _validation_estimate(problem, len(problem.task.goal)), options.time_limit)
+        _validation_estimate(problem, PLAN_STEPS_PER_GOAL * len(problem.task.goal) + 10),
+        options.time_limit)
     search_deadline = None if deadline is None else deadline - reserve
     if options.planner != "gps":
         out = plan_fd(problem, _left(search_deadline), options.planner)
@@ -91,6 +95,17 @@ def plan(problem: Problem, options: PlanOptions | None = None,
         _validate(problem, out, deadline)
     out.time_s = time.monotonic() - start
     return out
+
+
+def check_fits(problem: Problem, options: PlanOptions, started: float,
+               session: PlanningSession | None = None) -> None:
+    """Refuse (InputError) a command whose rule file, not read yet, cannot be read in the
+    time its limit leaves after ``started``: the commands' check before :func:`plan`."""
+    session = session or _SESSION
+    path = session.rules_path(options.rules, problem.domain_path)
+    if path is not None and options.time_limit is not None and not session.has_rules(
+            path, problem.domain_path):
+        budget.check_rules(path, options.time_limit, time.monotonic() - started)
 
 
 def _plan_gps(problem: Problem, options: PlanOptions, session: PlanningSession,

@@ -43,6 +43,10 @@ class PlanningSession:
             return rules_for_domain(domain_path)
         return None
 
+    def has_rules(self, path: Path, domain_path: Path | None) -> bool:
+        """Whether the rule file ``path`` for that domain is read already."""
+        return domain_path is not None and (path.resolve(), domain_path.resolve()) in self._rules
+
     def rule_set(self, choice: RulesChoice, domain_path: Path | None) -> RuleSet | None:
         if isinstance(choice, RuleSet):
             return choice

@@ -1,0 +1,149 @@
+"""`vgp` commands with ``--time-limit 1`` on large and awkward inputs (issue 15, class 5):
+every case should return within the limit plus start-up.
+
+    .venv/bin/python bench/time_limits.py [--limit S] [--only NAME,...] [--keep DIR]
+
+Per case: the exit code, the wall time of the whole process, the start-up (a process that
+imports what the command imports and nothing else: ``vgp.cli.main`` and, for commands that
+plan, unified-planning; run just before the case, so that it sees the same load), the wall
+time minus the start-up, the overrun beyond the limit (wall - start-up - limit), and the line
+the command printed (stderr's last line; for ``--json`` the status, time_s and validator).
+The inputs are generated with fixed seeds into a temporary directory. Load averages are
+printed before and after: the machine is shared, and a loaded one overruns where an idle one
+does not. Not a test.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+VGP = [sys.executable, "-m", "vgp.cli"]
+PLAN_STARTUP = ("import vgp.cli.main; from vgp.planning.budget import start_clock; "
+                "start_clock()")
+LIGHT_STARTUP = "import vgp.cli.main; import vgp.planning"
+
+
+def _board(path: Path, rows: int, cols: int) -> Path:
+    grid = "\n".join("  " + " ".join("." * cols) for _ in range(rows))
+    path.write_text(f"domain: mixed_pieces\ncell_size: 0.05\narm: [0, 0]\ninitial: |\n{grid}\n"
+                    f"goal: |\n{grid}\n", encoding="utf-8")
+    return path
+
+
+def _port(path: Path, max_height: int) -> Path:
+    text = (ROOT / "problems/port/small.yaml").read_text(encoding="utf-8")
+    path.write_text(text.replace("max_height: 3 ", f"max_height: {max_height} "),
+                    encoding="utf-8")
+    return path
+
+
+def _run(argv: list[str], timeout: float) -> tuple[int, float, str, str]:
+    t0 = time.monotonic()
+    try:
+        p = subprocess.run(argv, capture_output=True, text=True, timeout=timeout,
+                           env={**os.environ, "PYTHONPATH": str(ROOT)})
+    except subprocess.TimeoutExpired:
+        return -9, time.monotonic() - t0, "", f"killed after {timeout:g} s"
+    return p.returncode, time.monotonic() - t0, p.stdout, p.stderr
+
+
+def _line(stdout: str, stderr: str) -> str:
+    if stdout.startswith("{"):
+        try:
+            d = json.loads(stdout.splitlines()[0])
+            return (f"{d.get('status')} time_s={d.get('time_s')} cost={d.get('cost')} "
+                    f"by={d.get('validated_by')}")
+        except ValueError:
+            pass
+    lines = [ln for ln in stderr.splitlines() if ln.strip()]
+    return (lines[-1] if lines else stdout[:80]).strip()[:150]
+
+
+def cases(tmp: Path, limit: str) -> list[tuple[str, list[str], bool]]:
+    """(name, vgp arguments, plans: whether start-up includes unified-planning)."""
+    gen = [*VGP, "generate", "mixed-pieces"]
+    for rows, cols, blocks, name in ((8, 8, 20, "b8"), (30, 30, 100, "b30"),
+                                     (200, 200, 10000, "b200")):
+        subprocess.run([*gen, "--rows", str(rows), "--cols", str(cols), "--blocks",
+                        str(blocks), "--seed", "1", "-o", str(tmp / f"{name}.yaml")],
+                       check=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    caserta = tmp / "caserta.yaml"
+    subprocess.run([*VGP, "import-brp", str(ROOT / "benchmarks/caserta/10x10/data10-10-1.dat"),
+                    "-o", str(caserta)], check=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    e100, e300 = _board(tmp / "e100.yaml", 100, 100), _board(tmp / "e300.yaml", 300, 300)
+    e500, e1x5000 = _board(tmp / "e500.yaml", 500, 500), _board(tmp / "e1x5000.yaml", 1, 5000)
+    ipc = ROOT / "benchmarks/ipc"
+    solve = ["solve", "--json", "--time-limit", limit]
+    export = ["export-pddl", "--time-limit", limit, "-o", str(tmp / "out.pddl")]
+    out: list[tuple[str, list[str], bool]] = [
+        ("tiny", [*solve, str(ROOT / "problems/mixed_pieces/tiny.yaml")], True),
+        ("tiny --anytime", [*solve, "--anytime", str(ROOT / "problems/mixed_pieces/tiny.yaml")],
+         True),
+        ("8x8 --anytime", [*solve, "--anytime", str(tmp / "b8.yaml")], True),
+        ("port small", [*solve, str(ROOT / "problems/port/small.yaml")], True),
+        ("port small --anytime", [*solve, "--anytime", str(ROOT / "problems/port/small.yaml")],
+         True),
+        ("port max_height 100", [*solve, str(_port(tmp / "ph100.yaml", 100))], True),
+        ("port max_height 1e8", [*solve, str(_port(tmp / "ph1e8.yaml", 100_000_000))], True),
+        ("caserta 10x10", [*solve, str(caserta)], True),
+        ("empty 100x100", [*solve, str(e100)], True),
+        ("empty 300x300", [*solve, str(e300)], True),
+        ("empty 500x500", [*solve, str(e500)], True),
+        ("empty 1x5000", [*solve, str(e1x5000)], True),
+        ("200x200 10000 blocks", [*solve, str(tmp / "b200.yaml")], True),
+        ("ipc blocks-15", [*solve, str(ipc / "blocks/domain.pddl"),
+                           str(ipc / "blocks/probBLOCKS-15-0.pddl")], True),
+        ("ipc logistics-12", [*solve, str(ipc / "logistics00/domain.pddl"),
+                              str(ipc / "logistics00/problogistics-12-0.pddl")], True),
+        ("ipc depot 5", [*solve, str(ipc / "depot/domain.pddl"), str(ipc / "depot/pfile5.pddl")],
+         True),
+        ("ipc gripper 20", [*solve, "--anytime", str(ipc / "gripper/domain.pddl"),
+                            str(ipc / "gripper/prob20.pddl")], True),
+        ("export 30x30", [*export, str(tmp / "b30.yaml")], False),
+        ("export 100x100", [*export, str(e100)], False),
+        ("export 300x300", [*export, str(e300)], False),
+        ("export 500x500", [*export, str(e500)], False),
+        ("export 1x5000", [*export, str(e1x5000)], False),
+        ("export port 1e8", [*export, str(tmp / "ph1e8.yaml")], False),
+    ]
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--limit", default="1")
+    ap.add_argument("--only", default="", help="comma-separated case names")
+    ap.add_argument("--keep", metavar="DIR", help="write the inputs here and keep them")
+    args = ap.parse_args()
+    print(f"load average before: {os.getloadavg()}")
+    with tempfile.TemporaryDirectory() as t:
+        tmp = Path(args.keep or t)
+        tmp.mkdir(parents=True, exist_ok=True)
+        chosen = [c for c in cases(tmp, args.limit)
+                  if not args.only or c[0] in args.only.split(",")]
+        limit = float(args.limit)
+        print(f"{'case':24} {'exit':>4} {'wall':>6} {'start':>6} {'-start':>6} {'over':>6}  "
+              "line")
+        worst = 0.0
+        for name, argv, plans in chosen:
+            _, base, _, _ = _run([sys.executable, "-c",
+                                  PLAN_STARTUP if plans else LIGHT_STARTUP], 120)
+            code, wall, stdout, stderr = _run([*VGP, *argv], 120)
+            over = wall - base - limit
+            worst = max(worst, over)
+            print(f"{name:24} {code:>4} {wall:6.2f} {base:6.2f} {wall - base:6.2f} "
+                  f"{over:+6.2f}  {_line(stdout, stderr)}", flush=True)
+    print(f"worst overrun beyond limit + start-up: {worst:+.2f} s")
+    print(f"load average after: {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main()
