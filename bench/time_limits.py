@@ -5,8 +5,9 @@ every case should return within the limit plus start-up.
 
 Per case: the exit code, the wall time of the whole process, the start-up (a process that
 imports what the command imports and nothing else: ``vgp.cli.main`` and, for commands that
-plan, unified-planning; run just before the case, so that it sees the same load), the wall
-time minus the start-up, the overrun beyond the limit (wall - start-up - limit), and the line
+plan, unified-planning; run just before the case, so that it sees the same load), the overrun
+beyond the limit (wall - start-up - limit), the same three in CPU seconds of the child (less
+sensitive to the machine's load than wall time, which a shared machine makes noisy), and the line
 the command printed (stderr's last line; for ``--json`` the status, time_s and validator).
 The inputs are generated with fixed seeds into a temporary directory. Load averages are
 printed before and after: the machine is shared, and a loaded one overruns where an idle one
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import subprocess
 import sys
@@ -45,14 +47,27 @@ def _port(path: Path, max_height: int) -> Path:
     return path
 
 
-def _run(argv: list[str], timeout: float) -> tuple[int, float, str, str]:
+def _run(argv: list[str], timeout: float) -> tuple[int, float, float, str, str]:
+    """(exit code, wall seconds, CPU seconds of the child, stdout, stderr)."""
     t0 = time.monotonic()
-    try:
-        p = subprocess.run(argv, capture_output=True, text=True, timeout=timeout,
-                           env={**os.environ, "PYTHONPATH": str(ROOT)})
-    except subprocess.TimeoutExpired:
-        return -9, time.monotonic() - t0, "", f"killed after {timeout:g} s"
-    return p.returncode, time.monotonic() - t0, p.stdout, p.stderr
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        p = subprocess.Popen(argv, stdout=out, stderr=err, text=True,
+                             env={**os.environ, "PYTHONPATH": str(ROOT)})
+        while True:
+            pid, status, usage = os.wait4(p.pid, os.WNOHANG)
+            if pid:
+                break
+            if time.monotonic() - t0 > timeout:
+                p.kill()
+                pid, status, usage = os.wait4(p.pid, 0)
+                return -9, time.monotonic() - t0, usage.ru_utime + usage.ru_stime, "", \
+                    f"killed after {timeout:g} s"
+            time.sleep(0.01)
+        p.returncode = os.waitstatus_to_exitcode(status)
+        out.seek(0)
+        err.seek(0)
+        return (p.returncode, time.monotonic() - t0, usage.ru_utime + usage.ru_stime,
+                out.read(), err.read())
 
 
 def _line(stdout: str, stderr: str) -> str:
@@ -130,18 +145,18 @@ def main() -> None:
         chosen = [c for c in cases(tmp, args.limit)
                   if not args.only or c[0] in args.only.split(",")]
         limit = float(args.limit)
-        print(f"{'case':24} {'exit':>4} {'wall':>6} {'start':>6} {'-start':>6} {'over':>6}  "
-              "line")
-        worst = 0.0
+        print(f"{'case':22} {'exit':>4} {'wall':>6} {'start':>6} {'over':>6} {'cpu':>5} "
+              f"{'cstart':>6} {'cover':>6}  line")
+        worst = cworst = -math.inf
         for name, argv, plans in chosen:
-            _, base, _, _ = _run([sys.executable, "-c",
-                                  PLAN_STARTUP if plans else LIGHT_STARTUP], 120)
-            code, wall, stdout, stderr = _run([*VGP, *argv], 120)
-            over = wall - base - limit
-            worst = max(worst, over)
-            print(f"{name:24} {code:>4} {wall:6.2f} {base:6.2f} {wall - base:6.2f} "
-                  f"{over:+6.2f}  {_line(stdout, stderr)}", flush=True)
-    print(f"worst overrun beyond limit + start-up: {worst:+.2f} s")
+            _, base, cbase, _, _ = _run([sys.executable, "-c",
+                                         PLAN_STARTUP if plans else LIGHT_STARTUP], 120)
+            code, wall, cpu, stdout, stderr = _run([*VGP, *argv], 120)
+            over, cover = wall - base - limit, cpu - cbase - limit
+            worst, cworst = max(worst, over), max(cworst, cover)
+            print(f"{name:22} {code:>4} {wall:6.2f} {base:6.2f} {over:+6.2f} {cpu:5.2f} "
+                  f"{cbase:6.2f} {cover:+6.2f}  {_line(stdout, stderr)}", flush=True)
+    print(f"worst overrun beyond limit + start-up: wall {worst:+.2f} s, CPU {cworst:+.2f} s")
     print(f"load average after: {os.getloadavg()}")
 
 

@@ -191,7 +191,7 @@ def test_validation_that_cannot_fit_is_the_replay_and_says_so(
 
 def test_the_validation_reserve_is_its_estimate_where_it_fits_its_share() -> None:
     assert budget.validation_reserve(0.2, 1.0) == 0.2
-    assert budget.validation_reserve(0.5, 1.0) == 0.0  # the replay will check instead
+    assert budget.validation_reserve(0.6, 1.0) == 0.0  # the replay will check instead
     assert budget.validation_reserve(5.0, None) == 0.0
     assert budget.validation_s(1000, 10, 10) == pytest.approx(
         1000 * budget.VALIDATE_S_PER_DOMAIN_BYTE + 10 * budget.VALIDATE_S_PER_ELEMENT

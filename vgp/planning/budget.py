@@ -33,16 +33,16 @@ BOARD_CELL_BYTES = 2000  # the cell's facts, names, distance offsets and indexes
 # 10.6 kB: 0.5 s idle, 1.5 s on a loaded machine); vgp's rule reader per byte of rules.
 PDDL_READ_S_PER_BYTE = 5e-5
 RULES_READ_S_PER_BYTE = 3e-5
-# YAML scenarios: seconds per byte read and checked (a 500x500 board's 1 MB: 2 s).
-YAML_S_PER_BYTE = 2e-6
+# YAML scenarios: seconds per byte read and checked (a 300x300 board's 360 kB: 1.5 s).
+YAML_S_PER_BYTE = 4e-6
 # unified-planning's validation of a ground plan: it reads the domain and the problem (cost
 # table cut to the plan's entries), then steps through the plan.
-VALIDATE_S_PER_DOMAIN_BYTE = 5e-5
-VALIDATE_S_PER_ELEMENT = 2e-3  # per object, initial fact, goal and cost entry
-VALIDATE_S_PER_STEP = 3e-3
+VALIDATE_S_PER_DOMAIN_BYTE = 1e-4
+VALIDATE_S_PER_ELEMENT = 4e-3  # per object, initial fact, goal and cost entry
+VALIDATE_S_PER_STEP = 6e-3
 # Validation may take this share of the limit; where its estimate is larger, the plan is
 # checked by vgp's task-level replay instead (and the outcome says so).
-VALIDATE_SHARE = 0.3
+VALIDATE_SHARE = 0.5
 
 
 def start_clock() -> float:
