@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from vgp.errors import InputError
+from vgp.files import check_file as check_input_file
 
 if TYPE_CHECKING:
     from vgp.planning.inputs import Scenario
@@ -95,9 +96,10 @@ def check_scenario(sc: Scenario, time_limit: float | None, domain: Path | None =
 
 
 def check_file(path: str | Path, time_limit: float | None) -> None:
-    """Refuse a scenario file whose reading alone would exceed the time limit."""
-    p = Path(path)
-    size = p.stat().st_size if p.is_file() else 0
+    """Refuse a scenario file whose reading alone would exceed the time limit (after the
+    reader's own checks: a regular file, within the size cap)."""
+    p = check_input_file(path)
+    size = p.stat().st_size
     if time_limit is not None and size * YAML_S_PER_BYTE > time_limit:
         raise InputError(f"a scenario of {size:,} bytes needs about "
                          f"{size * YAML_S_PER_BYTE:.3g} s to read; the time limit is "
@@ -114,8 +116,9 @@ def check_rules(path: Path, time_limit: float, used: float) -> None:
 
 
 def check_pddl_files(paths: list[Path], time_limit: float | None) -> None:
-    """Refuse a domain and problem whose reading alone would exceed the time limit."""
-    sizes = [p.stat().st_size if p.is_file() else 0 for p in paths]
+    """Refuse a domain and problem whose reading alone would exceed the time limit (after the
+    reader's own checks)."""
+    sizes = [check_input_file(p).stat().st_size for p in paths]
     total = sum(sizes)
     seconds = total * PDDL_READ_S_PER_BYTE
     # The reader holds a few hundred bytes of objects per byte of text.
