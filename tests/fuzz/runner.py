@@ -68,6 +68,12 @@ def preload() -> None:
     import vgp.planning
     import vgp.rules
     import vgp.up_engine  # noqa: F401
+    from vgp.pddl import parse_domain, quiet_up
+
+    quiet_up()  # unified-planning's environment and engine factory, built once
+    root = Path(__file__).resolve().parent.parent.parent
+    for domain in sorted(root.glob("domains/*.pddl")):  # cached by path for the children
+        parse_domain(domain)
 
 
 def _child(argv: list[str], out: int, err: int, cwd: str, memory: int, cpu: int) -> None:
