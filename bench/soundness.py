@@ -137,13 +137,21 @@ def sweep(n_mixed: int, n_port: int, seed: int, time_limit: float, out: Path,
     rng = random.Random(seed)
     result = Sweep()
     tried = 0  # generator seeds used, refused ones included: a refusal draws new options
+    progress = out / "rows.jsonl"  # a row per scenario as it is judged: a stopped sweep keeps them
+    progress.unlink(missing_ok=True)
+
+    def logged(line: str) -> None:
+        with progress.open("a", encoding="utf-8") as f:
+            f.write(json.dumps(result.rows[-1]) + "\n")
+        if log:
+            log(line)
+
     for i in range(n_mixed):
         while not judge("mixed", mixed_argv(rng, seed * 100_000 + tried), out, time_limit,
                         result):
             tried += 1
         tried += 1
-        if log:
-            log(f"mixed {i + 1}/{n_mixed} {dict(result.counts)}")
+        logged(f"mixed {i + 1}/{n_mixed} {dict(result.counts)}")
     for i in range(n_port):
         cost, restricted = PORT_VARIANTS[i % len(PORT_VARIANTS)]
         kind = f"port-{cost}-{'restricted' if restricted else 'free'}"
@@ -151,8 +159,7 @@ def sweep(n_mixed: int, n_port: int, seed: int, time_limit: float, out: Path,
                         result):
             tried += 1
         tried += 1
-        if log:
-            log(f"port {i + 1}/{n_port} {dict(result.counts)}")
+        logged(f"port {i + 1}/{n_port} {dict(result.counts)}")
     (out / "rows.json").write_text(json.dumps(result.rows, indent=1), encoding="utf-8")
     (out / "disagreements.json").write_text(json.dumps(result.disagreements, indent=1),
                                             encoding="utf-8")

@@ -36,6 +36,7 @@ class Outcome:
     stderr: str
     seconds: float
     hang: bool = False
+    cpu: float = 0.0  # the child's CPU seconds: a hang with little CPU was blocked, not busy
 
     @property
     def traceback(self) -> bool:
@@ -49,7 +50,7 @@ class Outcome:
         """What breaks the fuzz property: exit 0/1/2, no traceback, one stderr line for 2."""
         found = []
         if self.hang:
-            found.append(f"hang: no answer in {self.seconds:.1f} s")
+            found.append(f"hang: no answer in {self.seconds:.1f} s ({self.cpu:.1f} s CPU)")
         elif self.memory_out:
             found.append("memory-out")
         elif self.traceback:
@@ -135,7 +136,7 @@ def run(
         hang, status, blocked = False, 0, 0
         deadline = start + timeout
         while True:
-            done, status = os.waitpid(pid, os.WNOHANG)
+            done, status, usage = os.wait4(pid, os.WNOHANG)
             if done:
                 if os.WIFSIGNALED(status) and os.WTERMSIG(status) in (signal.SIGXCPU,
                                                                        signal.SIGKILL):
@@ -147,7 +148,7 @@ def run(
                 for target in (-pid, pid):
                     with contextlib.suppress(ProcessLookupError):
                         os.kill(target, signal.SIGKILL)
-                _, status = os.waitpid(pid, 0)
+                _, status, usage = os.wait4(pid, 0)
                 break
             select.select([], [], [], 0.005)
         seconds = time.monotonic() - start
@@ -160,4 +161,5 @@ def run(
             err.read().decode("utf-8", "backslashreplace"),
             seconds,
             hang,
+            usage.ru_utime + usage.ru_stime,
         )

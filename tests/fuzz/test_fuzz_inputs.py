@@ -24,7 +24,7 @@ from hypothesis import strategies as st
 
 from tests.fuzz import cases, runner
 
-EXAMPLES = 3  # per (kind, family): ~80 cases in all, about a minute on a loaded 2-core machine
+EXAMPLES = 2  # per (kind, family); with the specials and options ~120 cases (~0.4 s CPU each)
 SETTINGS = settings(
     max_examples=EXAMPLES, derandomize=True, deadline=None, database=None,
     phases=[Phase.explicit, Phase.generate], suppress_health_check=list(HealthCheck),
@@ -32,9 +32,9 @@ SETTINGS = settings(
 
 # Defect classes of issue 15 (its numbering); the helper that fixes each is in brackets.
 TRACEBACK = "issue 15 class 1 [inputs]: a traceback"
-MESSAGE = "issue 15 class 3 [inputs]: an error that is not one located line"
 UNBOUNDED = "issue 15 class 2 [inputs]: a FIFO or endless file is read (hang / memory-out)"
-TIME = "issue 15 class 5 [limits]: the answer comes after the time limit"
+NESTING = "issue 15 classes 1, 3 [inputs]: deep nesting: RecursionError or a parser that crawls"
+YAML_LINES = "issue 15 class 3 [inputs]: YAML control characters give two lines, no line:col"
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -64,7 +64,12 @@ def check(case: cases.Case) -> None:
 KNOWN: dict[tuple[str, str], str | None] = {
     (kind, family): None for kind, families in cases.FAMILIES.items() for family in families
 }
-KNOWN.update({})
+# Marked where the derandomized examples fail today (the campaign finds the other families'
+# defects: CAMPAIGN below keeps one reproducer of each).
+KNOWN.update({
+    ("caserta", "bytes"): TRACEBACK + " ('²' passes str.isdigit)",
+    ("yaml-mixed", "encoding"): YAML_LINES, ("yaml-port", "encoding"): YAML_LINES,
+})
 
 
 def _params() -> list[object]:
@@ -82,19 +87,33 @@ def test_mutated_inputs(kind: str, family: str, seed: int) -> None:
     check(cases.make(kind, seed, {family: cases.FAMILIES[kind][family]}))
 
 
-@settings(SETTINGS, max_examples=12)
+@settings(SETTINGS, max_examples=10)
 @given(seed=st.integers(0, 2**31 - 1))
 def test_command_line_options(seed: int) -> None:
     check(cases.make("cli", seed))
 
 
-SPECIAL_KNOWN: dict[tuple[str, str], str] = {}
+# PDDL arguments already refuse what is not a regular file (vgp/pddl.py); the other readers
+# block on a FIFO and read /dev/zero or a huge file whole (exit 98: MemoryError at the limit).
+SPECIAL_KNOWN: dict[tuple[str, str], str] = {
+    (which, where): UNBOUNDED
+    for which in ("fifo", "dev-zero", "huge")
+    for where in cases.FILE_ARGS
+    if where not in ("solve-domain", "solve-problem", "validate-plan") or which == "huge"
+    if (which, where) != ("dev-zero", "stats-db")
+}
+SPECIAL_KNOWN.pop(("huge", "validate-plan"))
+
+
+# Every file argument for the specials that block or blow up a reader, four for the others.
+SPECIAL_WHERE = {"fifo": sorted(cases.FILE_ARGS), "dev-zero": sorted(cases.FILE_ARGS)}
+SOME_WHERE = ["import-brp", "solve-rules", "solve-scenario", "validate-plan"]
 
 
 def _special_params() -> list[object]:
     out = []
     for which in sorted(cases.SPECIALS):
-        for where in sorted(cases.FILE_ARGS):
+        for where in SPECIAL_WHERE.get(which, SOME_WHERE):
             reason = SPECIAL_KNOWN.get((which, where))
             marks = [pytest.mark.xfail(reason=reason, strict=False)] if reason else []
             out.append(pytest.param(which, where, marks=marks, id=f"{which}@{where}"))
@@ -118,3 +137,25 @@ def test_the_property_catches_what_it_must(tmp_path: Path) -> None:
     # blocked today; refused at once when only regular files are read: either way, an answer
     assert blocked.hang or blocked.code == 2
     assert blocked.seconds < 30  # the child was killed, not waited for
+
+
+# One reproducer per defect class the campaign (bench/fuzz_campaign.py --seed 1) found, by kind
+# and seed; those that hang (a 5000-deep PDDL problem, `import-brp --max-height 999999999`)
+# cost the full CPU limit and stay in the campaign's reproducers instead.
+OBSERVE = "fuzz campaign [new, not in issue 15]: vgp observe "
+CAMPAIGN = [
+    ("yaml-port", 1000129, YAML_LINES),
+    ("yaml-mixed", 1000110, NESTING),
+    ("yaml-port", 1000012, NESTING),
+    ("cli", 1000125, OBSERVE + "--png 1e309 (no image extension): cv2.error traceback"),
+    ("cli", 1000161, OBSERVE + "--seed -1: numpy ValueError traceback"),
+]
+
+
+@pytest.mark.parametrize(
+    ("kind", "seed"),
+    [pytest.param(k, s, marks=pytest.mark.xfail(reason=r, strict=False), id=f"{k}-{s}")
+     for k, s, r in CAMPAIGN],
+)
+def test_campaign_reproducers(kind: str, seed: int) -> None:
+    check(cases.make(kind, seed))
