@@ -375,6 +375,8 @@ def cli_options(rng: random.Random, families: dict[str, Mutation] | None = None)
         argv += ["--db", "db.sqlite"]
     if command == "vision train" and "-o" not in argv and "--out" not in argv:
         argv += ["-o", "model.npz"]  # never the shipped model
+    if command == "vision train":  # it has no time limit and trains for minutes by design:
+        argv += ["--per-class", "x"]  # its options are fuzzed up to their parsing only
     argv += POSITIONALS.get(argv[0], [])
     if rng.random() < 0.1:
         argv.insert(rng.randrange(1, len(argv) + 1), rng.choice(["--bogus", "-", "--", "-x"]))

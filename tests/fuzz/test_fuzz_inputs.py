@@ -147,6 +147,9 @@ CAMPAIGN = [
     ("yaml-port", 1000129, YAML_LINES),
     ("yaml-mixed", 1000110, NESTING),
     ("yaml-port", 1000012, NESTING),
+    ("rules", 1000697, NESTING + " (rules/sexp.py)"),
+    ("yaml-mixed", 1000605, TRACEBACK + ": cell_size .nan (cannot convert float NaN to integer)"),
+    ("caserta", 1000824, TRACEBACK + " ('²' passes str.isdigit)"),
     ("cli", 1000125, OBSERVE + "--png 1e309 (no image extension): cv2.error traceback"),
     ("cli", 1000161, OBSERVE + "--seed -1: numpy ValueError traceback"),
 ]
