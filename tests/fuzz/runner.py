@@ -37,6 +37,7 @@ class Outcome:
     seconds: float
     hang: bool = False
     cpu: float = 0.0  # the child's CPU seconds: a hang with little CPU was blocked, not busy
+    fifo: bool = False  # the hang: seen blocked opening or reading a FIFO
 
     @property
     def traceback(self) -> bool:
@@ -50,7 +51,8 @@ class Outcome:
         """What breaks the fuzz property: exit 0/1/2, no traceback, one stderr line for 2."""
         found = []
         if self.hang:
-            found.append(f"hang: no answer in {self.seconds:.1f} s ({self.cpu:.1f} s CPU)")
+            where = "blocked on a FIFO" if self.fifo else "no answer"
+            found.append(f"hang: {where} in {self.seconds:.1f} s ({self.cpu:.1f} s CPU)")
         elif self.memory_out:
             found.append("memory-out")
         elif self.traceback:
@@ -162,4 +164,5 @@ def run(
             seconds,
             hang,
             usage.ru_utime + usage.ru_stime,
+            hang and blocked >= 20,
         )
