@@ -6,8 +6,9 @@ recomputed by both. Any disagreement (validity or cost) is a bug and is kept wit
     python bench/soundness.py [--mixed 200] [--port 200] [--seed 0] [--time-limit 20] [--out DIR]
 
 Port scenarios cycle over both cost models x restricted/free relocations. Each command runs in
-a forked child (tests/fuzz/runner.py) with a wall timeout; a scenario that times out or gets no
-plan is counted, not judged.
+a forked child (tests/fuzz/runner.py) with a wall timeout; a scenario without a plan is
+counted, its "unsolvable" checked by Fast Downward (a plan found there is a disagreement).
+``--recheck FILE...`` judges saved scenarios again.
 """
 
 from __future__ import annotations
@@ -88,31 +89,48 @@ class Sweep:
     rows: list[dict[str, Any]] = field(default_factory=list)
 
 
-def judge(kind: str, gen: list[str], out: Path, time_limit: float, sweep: Sweep) -> bool:
-    """Generate one scenario, solve it, replay the plan both ways, record any disagreement.
-    False when ``vgp generate`` refuses the options (too many containers for the port...)."""
-    made = runner.run(gen, 60)
-    if made.code != 0:
-        sweep.counts[f"{kind} generate refused"] += 1
-        return False
-    scenario = out / f"{kind}-{len(sweep.rows):03d}.yaml"
-    scenario.write_text(made.stdout, encoding="utf-8")
+def judge(kind: str, gen: list[str], out: Path, time_limit: float, sweep: Sweep,
+          saved: Path | None = None) -> bool:
+    """Generate one scenario (or take ``saved``), solve it, replay the plan both ways, record
+    any disagreement. False when ``vgp generate`` refuses the options (too many containers...)."""
+    if saved is None:
+        made = runner.run(gen, 60)
+        if made.code != 0:
+            sweep.counts[f"{kind} generate refused"] += 1
+            return False
+        scenario, text = out / f"{kind}-{len(sweep.rows):03d}.yaml", made.stdout
+        scenario.write_text(text, encoding="utf-8")
+    else:
+        scenario, text = saved, saved.read_text(encoding="utf-8")
     solved = runner.run(["solve", "--json", "--time-limit", str(time_limit), str(scenario)],
                         time_limit + 60)
     row: dict[str, Any] = {"kind": kind, "scenario": scenario.name, "generate": gen,
                            "exit": solved.code, "seconds": round(solved.seconds, 2)}
     sweep.rows.append(row)
+    if solved.code == 1:
+        # No plan: a claim of unsolvability is checked by Fast Downward (a generated port can
+        # be unsolvable: a large container with nowhere to go); a timeout is only counted.
+        status = json.loads(solved.stdout).get("status", "?")
+        row["status"] = status
+        if status == "unsolvable":
+            fd = runner.run(["solve", "--json", "--planner", "fd", "--time-limit",
+                             str(time_limit), str(scenario)], time_limit + 60)
+            row["fd_exit"] = fd.code
+            status += " (fd agrees)" if fd.code == 1 else f" (fd: exit {fd.code})"
+            if fd.code == 0:
+                sweep.disagreements.append(row)
+        sweep.counts[f"{kind} no plan: {status}"] += 1
+        return True
     if solved.code != 0:
         status = "hang" if solved.hang else f"exit {solved.code}"
         sweep.counts[f"{kind} {status}"] += 1
-        if solved.code not in (1,):
-            row["stderr"] = solved.stderr[-500:]
-            sweep.disagreements.append(row)
+        row["stderr"] = solved.stderr[-500:]
+        sweep.disagreements.append(row)
         return True
     report = json.loads(solved.stdout)
     plan, cost = report["plan"], report["cost"]
     try:
-        oracle_cost: int | None = check(made.stdout, plan)
+        oracle_cost: int | None = check(text, plan)
         oracle_why = ""
     except Rejected as e:
         oracle_cost, oracle_why = None, str(e)
@@ -173,8 +191,18 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--time-limit", type=float, default=20)
     ap.add_argument("--out", type=Path, default=Path("soundness-out"))
+    ap.add_argument("--recheck", nargs="+", type=Path, metavar="FILE",
+                    help="judge these saved scenarios (kind from the file name) instead")
     args = ap.parse_args()
     start = time.monotonic()
+    if args.recheck:
+        runner.preload()
+        result = Sweep()
+        for path in args.recheck:
+            kind = path.name.rsplit("-", 1)[0]
+            judge(kind, [], args.out, args.time_limit, result, saved=path)
+        print(dict(result.counts), json.dumps(result.disagreements, indent=1))
+        return
     result = sweep(args.mixed, args.port, args.seed, args.time_limit, args.out,
                    log=lambda s: print(s, file=sys.stderr, flush=True))
     print(f"{'outcome':40} {'scenarios':>9}")
