@@ -7,8 +7,6 @@ child of this process (vgp imported once), so it costs milliseconds of start-up.
 
 Hypothesis draws the cases' seeds, derandomized, without shrinking (a seed does not shrink)
 and with a fixed number of examples per test: the suite does the same cases on every machine.
-A test whose family fails today because of a defect of issue 15 another change fixes is
-``xfail(strict=False)``, its reason naming the defect class: flip it once that change is in.
 A failing case is replayed with ``python bench/fuzz_campaign.py --replay KIND SEED``.
 """
 
@@ -29,13 +27,6 @@ SETTINGS = settings(
     max_examples=EXAMPLES, derandomize=True, deadline=None, database=None,
     phases=[Phase.explicit, Phase.generate], suppress_health_check=list(HealthCheck),
 )
-
-# Defect classes of issue 15 (its numbering); the helper that fixes each is in brackets.
-TRACEBACK = "issue 15 class 1 [inputs]: a traceback"
-UNBOUNDED = "issue 15 class 2 [inputs]: a FIFO or endless file is read (hang / memory-out)"
-NESTING = "issue 15 classes 1, 3 [inputs]: deep nesting: RecursionError or a parser that crawls"
-YAML_LINES = "issue 15 class 3 [inputs]: YAML control characters give two lines, no line:col"
-
 
 @pytest.fixture(scope="module", autouse=True)
 def _warm() -> None:
@@ -60,24 +51,9 @@ def check(case: cases.Case) -> None:
     )
 
 
-# (kind, family) -> the defect class that fails it today, or None: it must pass.
-KNOWN: dict[tuple[str, str], str | None] = {
-    (kind, family): None for kind, families in cases.FAMILIES.items() for family in families
-}
-# Marked where the derandomized examples fail today (the campaign finds the other families'
-# defects: CAMPAIGN below keeps one reproducer of each).
-KNOWN.update({
-    ("caserta", "bytes"): TRACEBACK + " ('²' passes str.isdigit)",
-    ("yaml-mixed", "encoding"): YAML_LINES, ("yaml-port", "encoding"): YAML_LINES,
-})
-
-
 def _params() -> list[object]:
-    out = []
-    for (kind, family), reason in sorted(KNOWN.items()):
-        marks = [pytest.mark.xfail(reason=reason, strict=False)] if reason else []
-        out.append(pytest.param(kind, family, marks=marks, id=f"{kind}-{family}"))
-    return out
+    return [pytest.param(kind, family, id=f"{kind}-{family}")
+            for kind, families in sorted(cases.FAMILIES.items()) for family in sorted(families)]
 
 
 @pytest.mark.parametrize(("kind", "family"), _params())
@@ -93,18 +69,6 @@ def test_command_line_options(seed: int) -> None:
     check(cases.make("cli", seed))
 
 
-# PDDL arguments already refuse what is not a regular file (vgp/pddl.py); the other readers
-# block on a FIFO and read /dev/zero or a huge file whole (exit 98: MemoryError at the limit).
-SPECIAL_KNOWN: dict[tuple[str, str], str] = {
-    (which, where): UNBOUNDED
-    for which in ("fifo", "dev-zero", "huge")
-    for where in cases.FILE_ARGS
-    if where not in ("solve-domain", "solve-problem", "validate-plan") or which == "huge"
-    if (which, where) != ("dev-zero", "stats-db")
-}
-SPECIAL_KNOWN.pop(("huge", "validate-plan"))
-
-
 # Every file argument for the specials that block or blow up a reader, four for the others.
 SPECIAL_WHERE = {"fifo": sorted(cases.FILE_ARGS), "dev-zero": sorted(cases.FILE_ARGS)}
 SOME_WHERE = ["import-brp", "solve-rules", "solve-scenario", "validate-plan"]
@@ -114,9 +78,7 @@ def _special_params() -> list[object]:
     out = []
     for which in sorted(cases.SPECIALS):
         for where in SPECIAL_WHERE.get(which, SOME_WHERE):
-            reason = SPECIAL_KNOWN.get((which, where))
-            marks = [pytest.mark.xfail(reason=reason, strict=False)] if reason else []
-            out.append(pytest.param(which, where, marks=marks, id=f"{which}@{where}"))
+            out.append(pytest.param(which, where, id=f"{which}@{where}"))
     return out
 
 
@@ -139,26 +101,23 @@ def test_the_property_catches_what_it_must(tmp_path: Path) -> None:
     assert blocked.seconds < 30  # the child was killed, not waited for
 
 
-# One reproducer per defect class the campaign (bench/fuzz_campaign.py --seed 1) found, by kind
-# and seed; those that hang (a 5000-deep PDDL problem, `import-brp --max-height 999999999`)
-# cost the full CPU limit and stay in the campaign's reproducers instead.
-OBSERVE = "fuzz campaign [new, not in issue 15]: vgp observe "
+# One reproducer per defect class the campaign (bench/fuzz_campaign.py --seed 1 and 2) found,
+# by kind and seed, with what it did before it was fixed.
 CAMPAIGN = [
-    ("yaml-port", 1000129, YAML_LINES),
-    ("yaml-mixed", 1000110, NESTING),
-    ("yaml-port", 1000012, NESTING),
-    ("rules", 1000697, NESTING + " (rules/sexp.py)"),
-    ("yaml-mixed", 1000605, TRACEBACK + ": cell_size .nan (cannot convert float NaN to integer)"),
-    ("caserta", 1000824, TRACEBACK + " ('²' passes str.isdigit)"),
-    ("cli", 1000125, OBSERVE + "--png 1e309 (no image extension): cv2.error traceback"),
-    ("cli", 1000161, OBSERVE + "--seed -1: numpy ValueError traceback"),
+    ("yaml-port", 1000129, "YAML control characters: two stderr lines, no line:col"),
+    ("yaml-mixed", 1000110, "deep YAML nesting: RecursionError"),
+    ("yaml-port", 1000012, "deep YAML nesting: RecursionError"),
+    ("rules", 1000697, "a 5000-deep rule file: RecursionError in rules/sexp.py"),
+    ("yaml-mixed", 1000605, "cell_size .nan: cannot convert float NaN to integer"),
+    ("caserta", 1000824, "'²' passes str.isdigit: a traceback"),
+    ("pddl-problem", 1000028, "a 5000-deep PDDL problem: a hang"),
+    ("cli", 1000080, "import-brp --max-height 999999999: a hang writing 10^9 tiers"),
+    ("cli", 1000125, "vgp observe --png 1e309 (no image extension): cv2.error traceback"),
+    ("cli", 1000161, "vgp observe --seed -1: numpy ValueError traceback"),
 ]
 
 
-@pytest.mark.parametrize(
-    ("kind", "seed"),
-    [pytest.param(k, s, marks=pytest.mark.xfail(reason=r, strict=False), id=f"{k}-{s}")
-     for k, s, r in CAMPAIGN],
-)
+@pytest.mark.parametrize(("kind", "seed"), [pytest.param(k, s, id=f"{k}-{s}")
+                                            for k, s, _ in CAMPAIGN])
 def test_campaign_reproducers(kind: str, seed: int) -> None:
     check(cases.make(kind, seed))

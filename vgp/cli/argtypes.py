@@ -55,3 +55,14 @@ def positive_int(text: str) -> int:
     if n < 1:
         raise argparse.ArgumentTypeError(f"a whole number >= 1, not {text!r}")
     return n
+
+
+def seed(text: str) -> int:
+    """A random seed: a whole number >= 0 (numpy's generators refuse negative ones)."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a whole number, not {text!r}") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"a whole number >= 0, not {text}")
+    return n

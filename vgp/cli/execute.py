@@ -17,7 +17,7 @@ import time
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-from vgp.cli.argtypes import positive_float
+from vgp.cli.argtypes import positive_float, seed
 from vgp.errors import InputError, VgpError
 from vgp.exec.video import Frames
 
@@ -61,7 +61,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    help="write an mp4 of the perspective and top cameras side by side")
     p.add_argument("--png-dir", metavar="DIR",
                    help="write a snapshot of both cameras before the plan and after each step")
-    p.add_argument("--seed", type=int, default=0, help="seed of the exogenous events")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the exogenous events")
     p.add_argument("--events", metavar="SPEC", default="",
                    help="exogenous events as NAME=VALUE,...: mixed pieces move, swap, remove, "
                    "vacuum (probabilities per step), drift (rad/s), offset (m); port knock, "

@@ -6,7 +6,7 @@ import argparse
 import inspect
 from typing import Any
 
-from vgp.cli.argtypes import cell_size
+from vgp.cli.argtypes import cell_size, seed
 from vgp.cli.common import EXIT_OK, Parser, write
 
 _PORT_HELP = {
@@ -47,7 +47,7 @@ def add_parser(sub: Any) -> None:
     gm.add_argument("--blocks", type=int, default=6)
     gm.add_argument("--labels", type=int, default=3, help="distinct letters")
     gm.add_argument("--cell-size", type=cell_size, default=0.05, help="metres between cells")
-    gm.add_argument("--seed", type=int, default=0)
+    gm.add_argument("--seed", type=seed, default=0)
     gm.add_argument("-o", "--output", metavar="FILE")
     gp = gs.add_parser("port", help="random port scenario")
     _add_port_arguments(gp)
@@ -59,7 +59,7 @@ def _add_port_arguments(parser: argparse.ArgumentParser) -> None:
     from vgp.model.port import CostModel, generate_port
 
     """The options of ``vgp generate port``: :func:`generate_port`'s keywords and defaults."""
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=seed, default=0)
     for name, param in inspect.signature(generate_port).parameters.items():
         flag, default = f"--{name.replace('_', '-')}", param.default
         if name in ("seed", "name"):

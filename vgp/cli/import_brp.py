@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from vgp.cli.argtypes import positive_int
 from vgp.cli.common import EXIT_OK, write
 
 
@@ -21,6 +22,6 @@ def cmd_import_brp(args: argparse.Namespace) -> int:
 def add_parser(sub: Any) -> None:
     b = sub.add_parser("import-brp", help="a Caserta block relocation instance as a port scenario")
     b.add_argument("file", metavar="FILE.dat")
-    b.add_argument("--max-height", type=int, default=None, help="default: tiers + 2")
+    b.add_argument("--max-height", type=positive_int, default=None, help="default: tiers + 2")
     b.add_argument("-o", "--output", metavar="OUT.yaml")
     b.set_defaults(func=cmd_import_brp)

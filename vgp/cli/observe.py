@@ -21,6 +21,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from vgp.cli.argtypes import seed
+
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``observe`` command to the CLI's subparsers; ``func`` is :func:`run_observe`."""
@@ -29,7 +31,7 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         description=__doc__.splitlines()[0] if __doc__ else None)
     p.add_argument("scenario", metavar="SCENARIO.yaml")
     p.add_argument("--png", metavar="OUT.png", help="write the annotated camera image")
-    p.add_argument("--seed", type=int, default=0,
+    p.add_argument("--seed", type=seed, default=0,
                    help="seed of the sensor noise and of --perturb (default 0)")
     p.add_argument("--perturb", action="store_true",
                    help="random camera error, lighting, blur and noise drawn from --seed")
@@ -66,6 +68,9 @@ def run_observe(args: argparse.Namespace) -> int:
     from vgp.model.mixed_pieces import grid_text
     from vgp.model.port import PortScenario
     from vgp.vision.compare import compare, compare_port
+
+    if args.png and Path(args.png).suffix.lower() != ".png":  # before the rendering, not after
+        raise InputError("--png writes a PNG image: give a file name ending in .png", args.png)
     from vgp.vision.observe import Observation, PortObservation, annotate, observe
 
     scenario = _load(args.scenario)

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from vgp.cli.argtypes import non_negative_float, positive_float, probability
+from vgp.cli.argtypes import non_negative_float, positive_float, probability, seed
 from vgp.errors import InputError
 
 DECISION_BUDGET_S = 0.05  # = vgp.replan.replanner.DECISION_BUDGET_S, not imported: kept light
@@ -17,7 +17,7 @@ POLICY_CHOICES = ("replan", "repair", "paper", "learned", "oracle")
 def add_common(p: argparse.ArgumentParser, db_help: str) -> None:
     p.add_argument("--events", type=probability, default=0.0, metavar="RATE",
                    help="probability per step of a random disturbance (default 0)")
-    p.add_argument("--seed", type=int, default=0, help="seeds disturbances and thr's start")
+    p.add_argument("--seed", type=seed, default=0, help="seeds disturbances and thr's start")
     p.add_argument("--db", metavar="PATH", help=db_help)
     p.add_argument("--time-limit", type=positive_float, default=10.0, metavar="S",
                    help="seconds per planner call (default 10)")

@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from vgp.cli.argtypes import seed
+
 # Where the shipped model lives (the same path as vgp.vision.cells.DEFAULT_MODEL, which this
 # light module may not import).
 SHIPPED_MODEL = Path(__file__).resolve().parent.parent / "data" / "letters_mlp.npz"
@@ -13,7 +15,7 @@ SHIPPED_MODEL = Path(__file__).resolve().parent.parent / "data" / "letters_mlp.n
 
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``vgp vision train`` (also ``python -m vgp.vision.train``)."""
-    parser.add_argument("--seed", type=int, default=0, help="seed of the synthetic data")
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the synthetic data")
     parser.add_argument("-o", "--out", type=Path, default=SHIPPED_MODEL,
                         help=f"model file to write (default: {SHIPPED_MODEL})")
     parser.add_argument("--per-class", type=int, default=1200,

@@ -24,6 +24,7 @@ from typing import Any, ClassVar, NamedTuple
 import yaml
 
 from vgp.errors import InputError, PlanningError
+from vgp.files import MAX_INPUT_BYTES
 from vgp.model.problem import Atom, FunctionKey, ProblemData
 from vgp.model.yamlio import MAX_CELL_SIZE, YamlDoc
 
@@ -725,8 +726,15 @@ def _yaml_str(text: str) -> str:
 
 
 def port_scenario_to_yaml(scenario: PortScenario, comment: str = "") -> str:
-    """The scenario in the format :func:`load_port` reads (a round trip gives it back)."""
+    """The scenario in the format :func:`load_port` reads (a round trip gives it back); an
+    :class:`InputError` where that text would be larger than vgp reads back."""
     s = scenario
+    # the side views hold a row per tier and bay, at least a character and a space per cell
+    rows = s.depth * s.max_height
+    if rows * (2 * s.width + 3) > MAX_INPUT_BYTES:
+        raise InputError(f"a port of {s.depth} bays x {s.max_height:,} tiers x {s.width} "
+                         f"columns takes {rows:,} lines to write, more than the "
+                         f"{MAX_INPUT_BYTES:,} bytes a scenario file may have", s.path)
 
     def names(items: Iterable[str]) -> str:
         return f"[{', '.join(_yaml_str(n) for n in items)}]"
