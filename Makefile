@@ -26,8 +26,9 @@ lint: $(STAMP)
 	$(BIN)/ruff check vgp tests bench
 	$(BIN)/mypy
 
+# one test process per core (pytest-xdist): the suite is CPU-bound and its tests independent
 test: $(STAMP) lint
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto
 
 bench: $(STAMP)
 	$(BIN)/python bench/planners.py
