@@ -9,7 +9,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from vgp.cli.argtypes import non_negative_float
+from vgp.cli.argtypes import non_negative_float, positive_int
 from vgp.cli.replan_options import POLICY_CHOICES, add_common
 from vgp.errors import InputError
 
@@ -97,20 +97,21 @@ def add_parser(sub: Any) -> None:
         description="Run every policy (replan, repair, paper, learned, oracle) on the same seeded "
         "random scenarios and disturbances; report success, cost, travel, planning time and "
         "plan stability per policy.")
-    x.add_argument("--episodes", type=int, default=10, metavar="N")
+    x.add_argument("--episodes", type=positive_int, default=10, metavar="N")
     x.add_argument("--symbolic", action="store_true", help="no physics or vision")
     x.add_argument("--domain", choices=("mixed", "port", "both"), default="both")
     x.add_argument("--policies", default=",".join(POLICY_CHOICES), metavar="P,P",
                    help="comma-separated subset of " + ", ".join(POLICY_CHOICES))
-    x.add_argument("--scenarios", type=int, default=5, metavar="K",
+    x.add_argument("--scenarios", type=positive_int, default=5, metavar="K",
                    help="distinct scenarios per domain, cycled over the episodes (default 5)")
-    x.add_argument("--rows", type=int, default=5)
-    x.add_argument("--cols", type=int, default=5)
-    x.add_argument("--blocks", type=int, default=8)
-    x.add_argument("--labels", type=int, default=3)
+    x.add_argument("--rows", type=positive_int, default=5)
+    x.add_argument("--cols", type=positive_int, default=5)
+    x.add_argument("--blocks", type=positive_int, default=8)
+    x.add_argument("--labels", type=positive_int, default=3)
     x.add_argument("--plot", metavar="OUT.png", help="threshold and costs over episodes")
     x.add_argument("--improve", type=non_negative_float, default=1.0, metavar="S",
                    help="offline anytime improvement of each scenario's plan for the plan-base "
                    "policies: the budget standing for S seconds, untimed (default 1; 0: none)")
-    add_common(x, "plan base file (default: a temporary one, so each experiment starts afresh)")
-    x.set_defaults(func=cmd_experiment, events=0.1)
+    add_common(x, "plan base file (default: a temporary one, so each experiment starts afresh)",
+               events=0.1)
+    x.set_defaults(func=cmd_experiment)

@@ -14,9 +14,9 @@ DECISION_BUDGET_S = 0.05  # = vgp.replan.replanner.DECISION_BUDGET_S, not import
 POLICY_CHOICES = ("replan", "repair", "paper", "learned", "oracle")
 
 
-def add_common(p: argparse.ArgumentParser, db_help: str) -> None:
-    p.add_argument("--events", type=probability, default=0.0, metavar="RATE",
-                   help="probability per step of a random disturbance (default 0)")
+def add_common(p: argparse.ArgumentParser, db_help: str, events: float = 0.0) -> None:
+    p.add_argument("--events", type=probability, default=events, metavar="RATE",
+                   help=f"probability per step of a random disturbance (default {events:g})")
     p.add_argument("--seed", type=seed, default=0, help="seeds disturbances and thr's start")
     p.add_argument("--db", metavar="PATH", help=db_help)
     p.add_argument("--time-limit", type=positive_float, default=10.0, metavar="S",
