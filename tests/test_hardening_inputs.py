@@ -369,3 +369,40 @@ def test_plan_base_that_is_a_fifo_is_refused_without_blocking(
     fifo = _fifo(tmp_path, "base.sqlite")
     msg = refused(capsys, [*command, "--db", fifo], f"vgp: error: {fifo}", located=False)
     assert msg.endswith("is a FIFO (named pipe), not a regular file")
+
+
+def _limited_memory() -> None:
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (3 * 2**30, 3 * 2**30))
+
+
+@pytest.mark.parametrize(("argv", "says"), [
+    (["port", "--in-port", "999999999"], "do not fit"),
+    (["port", "--width", "99999999999"], "bytes to write"),
+    (["port", "--max-height", "100000000"], "bytes to write"),
+    (["port", "--depth", "0"], "at least 1"),
+    (["mixed-pieces", "--rows", "100000", "--cols", "100000", "--blocks", "0"], "bytes to write"),
+    (["mixed-pieces", "--rows", "1", "--cols", "99999999999", "--blocks", "0"], "bytes to write"),
+])
+def test_generate_refuses_what_it_could_not_write_before_building_it(
+        argv: list[str], says: str) -> None:
+    # a child with 3 GB of address space: building first (the fuzz campaign's MemoryError)
+    # would fail there instead of taking the machine's memory
+    done = subprocess.run([sys.executable, "-m", "vgp.cli", "generate", *argv],
+                          capture_output=True, text=True, timeout=120,
+                          preexec_fn=_limited_memory)
+    assert done.returncode == 2, done.stderr
+    assert len(done.stderr.splitlines()) == 1 and says in done.stderr, done.stderr
+    assert done.stdout == ""
+
+
+@pytest.mark.parametrize("char", ["\x0c", "\r", "\x0b", "\x1c", "\x85", "\u2028"])
+def test_a_message_quoting_a_line_break_stays_one_line(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path, char: str) -> None:
+    # the fuzz campaign's pddl-problem 3003808: a form feed inside an atom the reader quoted
+    problem = (GRIPPER / "prob01.pddl").read_text(encoding="utf-8")
+    bad = write(tmp_path / "bad.pddl",
+                problem.replace("(:init", f"(:init (tru{char}ck x)", 1))
+    message = refused(capsys, ["solve", GRIPPER / "domain.pddl", bad], bad)
+    assert ascii(char)[1:-1] in message

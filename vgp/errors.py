@@ -2,7 +2,18 @@
 
 from __future__ import annotations
 
+import unicodedata
 from pathlib import Path
+
+
+def one_line(text: str) -> str:
+    """``text`` with every line break and control character escaped (``\\x0c``), so that a
+    message quoting the user's bytes stays the one line a message must be."""
+    return "".join(
+        c if c == "\t" or unicodedata.category(c) not in ("Cc", "Zl", "Zp")
+        else ascii(c)[1:-1]
+        for c in text
+    )
 
 
 class VgpError(Exception):
@@ -31,7 +42,7 @@ class InputError(VgpError):
     def location_message(self) -> str:
         parts = [p for p in (self.path, self.line, self.col) if p is not None]
         prefix = ":".join(str(p) for p in parts)
-        return f"{prefix}: {self.message}" if prefix else self.message
+        return one_line(f"{prefix}: {self.message}" if prefix else self.message)
 
 
 class PlanningError(VgpError):

@@ -367,8 +367,13 @@ def cli_options(rng: random.Random, families: dict[str, Mutation] | None = None)
         else:
             value = rng.choice(OPTION_VALUES)
         argv += [flag, value] if rng.random() < 0.8 else [f"{flag}={value}"]
-    if heavy and not any(v in HEAVY_BAD_VALUES for v in argv[len(command.split()):]):
-        argv += ["--time-limit", "nan"]  # keep a heavy command from starting its work
+    timed = any("--time-limit" in f for f, _, _ in options)
+    if heavy and timed:
+        # keep a heavy command from starting its work: argparse still converts every drawn
+        # value first (a string option such as --db takes "inf", so drawn values alone don't)
+        argv += ["--time-limit", "nan"]
+    elif timed and not _within_limit(argv):
+        argv += ["--time-limit", str(TIME_LIMIT)]  # the default (60 s) is not a hang
     if command == "stats" and "--db" not in argv:
         argv += ["--db", "db.sqlite"]  # never the user's plan base
     if command in ("run", "experiment") and "--db" not in argv:
@@ -382,6 +387,23 @@ def cli_options(rng: random.Random, families: dict[str, Mutation] | None = None)
         argv.insert(rng.randrange(1, len(argv) + 1), rng.choice(["--bogus", "-", "--", "-x"]))
     files = {"p.pddl": exported(TINY), "plan.txt": plan_of(TINY)} if argv[0] == "validate" else {}
     return Case("cli", "options", argv, files)
+
+
+def _within_limit(argv: list[str]) -> bool:
+    """Whether the ``--time-limit`` argparse would take from ``argv`` (the last one) is not a
+    number above :data:`TIME_LIMIT` (a bad value is refused before any work)."""
+    values = []
+    for i, a in enumerate(argv):
+        if a == "--time-limit" and i + 1 < len(argv):
+            values.append(argv[i + 1])
+        elif a.startswith("--time-limit="):
+            values.append(a.split("=", 1)[1])
+    if not values:
+        return False
+    try:
+        return not float(values[-1]) > TIME_LIMIT
+    except ValueError:
+        return True
 
 
 KINDS: dict[str, Callable[[random.Random, dict[str, Mutation]], Case]] = {

@@ -26,7 +26,7 @@ from vgp.cli import (
     vision,
 )
 from vgp.cli.common import EXIT_BAD_INPUT, Parser
-from vgp.errors import InputError, VgpError
+from vgp.errors import InputError, VgpError, one_line
 
 EXIT_STDOUT_CLOSED = 141
 
@@ -56,7 +56,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"{e.location_message()}\n")
         return EXIT_BAD_INPUT
     except VgpError as e:
-        sys.stderr.write(f"vgp: error: {e}\n")
+        sys.stderr.write(f"vgp: error: {one_line(str(e))}\n")
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return 130

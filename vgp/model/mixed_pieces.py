@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from vgp.errors import InputError
+from vgp.files import MAX_INPUT_BYTES
 from vgp.model.problem import FunctionKey, ProblemData, pddl_number
 from vgp.model.yamlio import MAX_CELL_SIZE, YamlDoc
 
@@ -431,6 +432,11 @@ def generate(
 def check_generate_args(rows: int, cols: int, blocks: int, labels: int) -> None:
     if rows < 1 or cols < 1:
         raise InputError("--rows and --cols must be at least 1")
+    # two boards, each row indented, each cell a token and a separator: it must read back
+    nbytes = 2 * rows * (2 * cols + 2)
+    if nbytes > MAX_INPUT_BYTES:
+        raise InputError(f"a {rows:,}x{cols:,} board takes at least {nbytes:,} bytes to write, "
+                         f"more than the {MAX_INPUT_BYTES:,} a scenario file may have")
     if not 0 <= blocks <= rows * cols:
         raise InputError(f"--blocks must be between 0 and {rows * cols} for a {rows}x{cols} board")
     if not 1 <= labels <= len(LETTERS):

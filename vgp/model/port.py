@@ -725,16 +725,21 @@ def _yaml_str(text: str) -> str:
     return text if yaml.safe_load(text) == text else f'"{text}"'
 
 
+def _check_writable(depth: int, width: int, max_height: int, path: Path | None = None) -> None:
+    """Refuse a port whose scenario file would be larger than vgp reads back."""
+    # the side views hold a row per tier and bay, at least a character and a space per cell
+    nbytes = depth * max_height * (2 * width + 3)
+    if nbytes > MAX_INPUT_BYTES:
+        raise InputError(f"a port of {depth:,} bays x {max_height:,} tiers x {width:,} "
+                         f"columns takes at least {nbytes:,} bytes to write, more than the "
+                         f"{MAX_INPUT_BYTES:,} a scenario file may have", path)
+
+
 def port_scenario_to_yaml(scenario: PortScenario, comment: str = "") -> str:
     """The scenario in the format :func:`load_port` reads (a round trip gives it back); an
     :class:`InputError` where that text would be larger than vgp reads back."""
     s = scenario
-    # the side views hold a row per tier and bay, at least a character and a space per cell
-    rows = s.depth * s.max_height
-    if rows * (2 * s.width + 3) > MAX_INPUT_BYTES:
-        raise InputError(f"a port of {s.depth} bays x {s.max_height:,} tiers x {s.width} "
-                         f"columns takes {rows:,} lines to write, more than the "
-                         f"{MAX_INPUT_BYTES:,} bytes a scenario file may have", s.path)
+    _check_writable(s.depth, s.width, s.max_height, s.path)
 
     def names(items: Iterable[str]) -> str:
         return f"[{', '.join(_yaml_str(n) for n in items)}]"
@@ -804,6 +809,13 @@ def generate_port(
     n = in_port + on_ship
     if min(in_port, on_ship, large, returns, retrievals) < 0:
         raise InputError("generate_port: counts must not be negative")
+    if min(depth, width, max_height) < 1:
+        raise InputError("generate_port: depth, width and max_height must be at least 1")
+    # checked before anything is built, so that absurd sizes cost nothing
+    _check_writable(depth, width, max_height)
+    if n > depth * width * max_height:
+        raise InputError(f"generate_port: {n:,} containers do not fit a port of {depth} bays x "
+                         f"{max_height:,} tiers x {width} columns")
     if large > n or returns + retrievals > in_port:
         raise InputError(
             f"generate_port: {large} large of {n} containers, {returns} returns and "
