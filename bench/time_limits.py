@@ -74,6 +74,11 @@ def _line(stdout: str, stderr: str) -> str:
     if stdout.startswith("{"):
         try:
             d = json.loads(stdout.splitlines()[0])
+            if "reason" in d:  # vgp run
+                return f"success={d['success']}: {d['reason']}"
+            if "goal_reached" in d:  # vgp execute
+                return (f"goal_reached={d['goal_reached']} "
+                        f"{d.get('stopped') or d.get('message') or ''}")
             return (f"{d.get('status')} time_s={d.get('time_s')} cost={d.get('cost')} "
                     f"by={d.get('validated_by')}")
         except ValueError:
@@ -128,6 +133,16 @@ def cases(tmp: Path, limit: str) -> list[tuple[str, list[str], bool]]:
         ("export 500x500", [*export, str(e500)], False),
         ("export 1x5000", [*export, str(e1x5000)], False),
         ("export port 1e8", [*export, str(tmp / "ph1e8.yaml")], False),
+        ("run --symbolic 30x30", ["run", "--symbolic", "--json", "--time-limit", limit,
+                                  "--db", str(tmp / "run.sqlite"), str(tmp / "b30.yaml")], True),
+        ("run --symbolic port", ["run", "--symbolic", "--json", "--time-limit", limit,
+                                 "--db", str(tmp / "runp.sqlite"),
+                                 str(ROOT / "problems/port/small.yaml")], True),
+        ("experiment 20 episodes", ["experiment", "--symbolic", "--episodes", "20",
+                                    "--time-limit", limit, "--db", str(tmp / "exp.sqlite")],
+         True),
+        ("execute demo (MuJoCo)", ["execute", "--json", "--time-limit", limit,
+                                   str(ROOT / "problems/mixed_pieces/demo.yaml")], True),
     ]
     return out
 

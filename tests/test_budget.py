@@ -196,3 +196,41 @@ def test_the_validation_reserve_is_its_estimate_where_it_fits_its_share() -> Non
     assert budget.validation_s(1000, 10, 10) == pytest.approx(
         1000 * budget.VALIDATE_S_PER_DOMAIN_BYTE + 10 * budget.VALIDATE_S_PER_ELEMENT
         + 10 * budget.VALIDATE_S_PER_STEP)
+
+
+def test_experiment_stops_at_the_whole_command_limit(capsys: pytest.CaptureFixture[str],
+                                                     tmp_path: Path) -> None:
+    # 40 episodes x 2 domains x 5 policies take minutes on any machine; the limit ends it
+    code, out, err = run(capsys, "experiment", "--symbolic", "--episodes", "40",
+                         "--time-limit", "0.5", "--db", str(tmp_path / "p.sqlite"), "--json")
+    assert code == 1
+    assert "time limit reached after" in err and "of 400 episode runs" in err
+    assert isinstance(json.loads(out), dict)
+
+
+def test_execute_starts_no_step_after_the_whole_command_limit(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    pytest.importorskip("mujoco")
+    demo = str(ROOT / "problems/mixed_pieces/demo.yaml")
+    code, plan_text, _ = run(capsys, "solve", demo)
+    assert code == 0
+    plan_file = write(tmp_path / "plan.txt", plan_text)
+    # 30-odd simulated pick-and-places cannot run in 0.2 s (about 100x real time here)
+    code, out, _ = run(capsys, "execute", demo, "--plan", str(plan_file),
+                       "--time-limit", "0.2", "--json")
+    data = json.loads(out)
+    assert code == 1 and not data["goal_reached"]
+    assert len(data["steps"]) < data["plan_length"]
+    assert data["stopped"] == (f"time limit reached after {len(data['steps'])} of "
+                               f"{data['plan_length']} steps")
+
+
+def test_run_honours_the_whole_command_limit_and_refuses_improve_beyond_it(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    db = str(tmp_path / "p.sqlite")
+    code, _, err = run(capsys, "run", "--symbolic", str(TINY), "--db", db,
+                       "--time-limit", "1", "--improve", "2")
+    assert code == 2 and one_line(err).endswith("--improve 2 does not fit in --time-limit 1")
+    code, out, _ = run(capsys, "run", "--symbolic", str(TINY), "--db", db,
+                       "--time-limit", "60", "--plan-time-limit", "5", "--json")
+    assert code == 0 and json.loads(out)["success"]

@@ -406,3 +406,23 @@ def test_a_message_quoting_a_line_break_stays_one_line(
                 problem.replace("(:init", f"(:init (tru{char}ck x)", 1))
     message = refused(capsys, ["solve", GRIPPER / "domain.pddl", bad], bad)
     assert ascii(char)[1:-1] in message
+
+
+@pytest.mark.parametrize("number", ["1e309", "1" + "0" * 400, "-2e16"])
+def test_a_pddl_number_too_large_is_refused_where_it_stands(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path, number: str) -> None:
+    # the fuzz campaign's pddl-problem 4000010: 1e309 as a move cost was an OverflowError
+    problem = write(tmp_path / "p.pddl", _port_problem_with_cost(number))
+    message = refused(capsys, ["solve", PORT_DOMAIN, problem], problem)
+    assert "is too large" in message
+
+
+def _port_problem_with_cost(number: str) -> str:
+    text = _exported(PORT)
+    return re.sub(r"\(= \(ship-cost (\S+)\) \d+\)", rf"(= (ship-cost \1) {number})", text, count=1)
+
+
+def _exported(scenario: Path) -> str:
+    done = subprocess.run([sys.executable, "-m", "vgp.cli", "export-pddl", str(scenario)],
+                          capture_output=True, text=True, check=True)
+    return done.stdout

@@ -102,6 +102,19 @@ def check_nesting(text: str, path: Path, limit: int = MAX_PDDL_DEPTH) -> None:
                              *_position(text, m.start()))
 
 
+MAX_PDDL_NUMBER = 1e15  # beyond, a cost or value loses precision as a float; IPC's are small
+_NUMBER_RE = re.compile(r"(?<![\w.-])[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(?![\w.])")
+
+
+def check_numbers(text: str, path: Path) -> None:
+    """Refuse a number too large to compute with (10^400 overflows a float) where it stands."""
+    for m in _NUMBER_RE.finditer(_code(text)):
+        if abs(float(m[0])) > MAX_PDDL_NUMBER:
+            raise InputError(f"the number {m[0][:20]}{'...' if len(m[0]) > 20 else ''} is too "
+                             f"large: vgp reads numbers up to {MAX_PDDL_NUMBER:.0e} in magnitude",
+                             path, *_position(text, m.start()))
+
+
 def _header(text: str, path: Path, want: str) -> str:
     """The name a ``(define (domain|problem NAME)`` declares; a file of the other kind is
     refused with a hint, since a swapped pair is the common mistake."""
@@ -122,6 +135,7 @@ def read_pddl(path: Path, want: str) -> tuple[str, str]:
     text = read_text(path)
     name = _header(text, path, want)
     check_nesting(text, path)
+    check_numbers(text, path)
     return text, name
 
 

@@ -121,3 +121,34 @@ def test_success_is_judged_by_the_worlds_truth_when_it_has_one() -> None:
     ad = _demo()
     r = run_episode(ad, _BlindWorld(ad), Replanner(ad, "replan"), store=False)
     assert r.steps > 0 and not r.final_state_matches_goal and not r.success
+
+
+def test_episode_stops_at_the_deadline(monkeypatch: pytest.MonkeyPatch) -> None:
+    import time
+    import types
+
+    from vgp.replan import loop
+
+    # The loop's clock advances 1 s per reading from its reset: the deadline falls after a
+    # known number of steps whatever the machine's speed (planner calls keep the real clock).
+    clock = {"base": 0.0, "reads": 0}
+
+    def reset() -> float:
+        clock.update(base=time.monotonic(), reads=0)
+        return clock["base"]
+
+    def monotonic() -> float:
+        clock["reads"] += 1
+        return clock["base"] + clock["reads"] - 1
+
+    monkeypatch.setattr(loop, "time", types.SimpleNamespace(monotonic=monotonic))
+    ad = _demo()
+    reset()
+    full = run_episode(ad, SymbolicWorld(ad, Schedule(ad.domain)), Replanner(ad, "replan"))
+    assert full.success and full.steps > 4
+    start = reset()
+    cut = run_episode(ad, SymbolicWorld(ad, Schedule(ad.domain)), Replanner(ad, "replan"),
+                      deadline=start + 4.5)
+    # readings: the start (0), then one before each step (1, 2, 3, 4 run; 5 stops)
+    assert not cut.success and cut.steps == 4, cut.reason
+    assert cut.reason == "time limit reached after 4 steps"

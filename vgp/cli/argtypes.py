@@ -66,3 +66,13 @@ def seed(text: str) -> int:
     if n < 0:
         raise argparse.ArgumentTypeError(f"a whole number >= 0, not {text}")
     return n
+
+
+def add_time_limits(p: argparse.ArgumentParser, plan_default: float, plan_help: str) -> None:
+    """``--time-limit`` for the whole command and ``--plan-time-limit`` per planner call, of
+    the commands that plan and then act (run, experiment, execute)."""
+    p.add_argument("--time-limit", type=positive_float, default=None, metavar="S",
+                   help="seconds for the whole command, loading included, after start-up: "
+                   "at the limit it stops, reports what it did and exits 1 (default: none)")
+    p.add_argument("--plan-time-limit", type=positive_float, default=plan_default,
+                   metavar="S", help=f"{plan_help} (default {plan_default:g})")

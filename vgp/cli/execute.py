@@ -17,7 +17,7 @@ import time
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-from vgp.cli.argtypes import positive_float, seed
+from vgp.cli.argtypes import add_time_limits, positive_float, seed
 from vgp.errors import InputError, VgpError
 from vgp.exec.video import Frames
 
@@ -67,8 +67,8 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
                    "vacuum (probabilities per step), drift (rad/s), offset (m); port knock, "
                    "vacuum, drift. Default: none")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--time-limit", type=positive_float, default=60.0, metavar="S",
-                   help="planning seconds, loading included, after start-up (default 60)")
+    add_time_limits(p, 60.0, "planning seconds, loading included, after start-up, without "
+                    "--plan")
     p.add_argument("--fps", type=positive_float, default=10.0, help="video frames per simulated "
                    "second, played back at that rate (default 10; each frame renders both "
                    "cameras, about 60 ms at 480x360)")
@@ -231,7 +231,9 @@ def run_execute(args: argparse.Namespace) -> int:
         plan, lines, planned_cost = _plan_file(args.plan)
         planner = {"source": args.plan}
     else:
-        outcome = _solve(scenario, args.time_limit, started)
+        limit = args.plan_time_limit if args.time_limit is None else min(
+            args.plan_time_limit, args.time_limit)
+        outcome = _solve(scenario, limit, started)
         planner = {"source": "gps", "status": str(outcome.status),
                    "time_s": round(outcome.time_s, 3)}
         if not outcome.solved:
@@ -248,6 +250,7 @@ def run_execute(args: argparse.Namespace) -> int:
     plan_wall = time.perf_counter() - wall0
 
     from vgp.exec.executor import check_actions, execute_scenario
+    from vgp.exec.physics import SimOptions
 
     for index, message in check_actions(scenario, plan)[:1]:
         if args.plan:
@@ -258,7 +261,9 @@ def run_execute(args: argparse.Namespace) -> int:
         args.video or args.png_dir) else None
     try:
         observer = _Observer(frames, plan) if frames is not None else None
-        report = execute_scenario(scenario, plan, args.seed, events, observer=observer)
+        deadline = None if args.time_limit is None else started + args.time_limit
+        report = execute_scenario(scenario, plan, args.seed, events,
+                                  SimOptions(deadline=deadline), observer=observer)
     finally:
         if frames is not None:
             frames.close()
@@ -271,6 +276,9 @@ def run_execute(args: argparse.Namespace) -> int:
             "execution_wall_s": out["wall_s"], "planning_wall_s": round(plan_wall, 3),
             "wall_s": round(wall, 3),
         })
+        if len(report.steps) < len(plan) and all(s.ok for s in report.steps):
+            out["stopped"] = (f"time limit reached after {len(report.steps)} of "
+                              f"{len(plan)} steps")
         if frames is not None:
             out["video"] = frames.video
             out["video_frames"] = frames.frames

@@ -15,6 +15,7 @@ from vgp.errors import InputError
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
+    from vgp.planning.budget import start_clock
     from vgp.replan.experiment import (
         DOMAINS,
         Config,
@@ -24,6 +25,8 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     )
     from vgp.replan.learning import TIME_WEIGHT_MM_PER_S
 
+    started = start_clock()
+    deadline = None if args.time_limit is None else started + args.time_limit
     if args.episodes < 1:
         raise InputError("--episodes must be at least 1")
     policies = [p.strip() for p in args.policies.split(",") if p.strip()]
@@ -36,7 +39,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     domains = list(DOMAINS.values()) if args.domain == "both" else [DOMAINS[args.domain]]
     cfg = Config(
         episodes=args.episodes, domains=domains, seed=args.seed, events=args.events,
-        policies=policies, scenarios=args.scenarios, time_limit=args.time_limit,
+        policies=policies, scenarios=args.scenarios, time_limit=args.plan_time_limit,
         time_weight=TIME_WEIGHT_MM_PER_S if args.time_weight is None else args.time_weight,
         rows=args.rows, cols=args.cols, blocks=args.blocks, labels=args.labels,
         improve_s=args.improve, decision_budget_s=args.decision_budget or None)
@@ -57,7 +60,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
         path = Path(args.db) if args.db else Path(tmp) / "plans.sqlite"
         with PlanBase(path) as base:
-            result = run_experiment(cfg, base, factory, progress)
+            result = run_experiment(cfg, base, factory, progress, deadline)
     table = result.to_json()
     if args.plot:
         from vgp.replan.experiment import plot
@@ -67,6 +70,9 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         print(json.dumps(table))
     else:
         print(_table(table, cfg.time_weight))
+    if result.stopped:
+        sys.stderr.write(f"vgp experiment: {result.stopped} (--time-limit {args.time_limit:g})\n")
+        return 1
     return 0
 
 

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from vgp.cli.argtypes import non_negative_float, positive_float, probability, seed
+from vgp.cli.argtypes import add_time_limits, non_negative_float, probability, seed
 from vgp.errors import InputError
 
 DECISION_BUDGET_S = 0.05  # = vgp.replan.replanner.DECISION_BUDGET_S, not imported: kept light
@@ -19,8 +19,8 @@ def add_common(p: argparse.ArgumentParser, db_help: str, events: float = 0.0) ->
                    help=f"probability per step of a random disturbance (default {events:g})")
     p.add_argument("--seed", type=seed, default=0, help="seeds disturbances and thr's start")
     p.add_argument("--db", metavar="PATH", help=db_help)
-    p.add_argument("--time-limit", type=positive_float, default=10.0, metavar="S",
-                   help="seconds per planner call (default 10)")
+    add_time_limits(p, 10.0, "seconds per planner call, a safety net: decisions are bounded "
+                    "by modelled planning time, see --decision-budget")
     p.add_argument("--time-weight", type=non_negative_float, default=None, metavar="MM_PER_S",
                    help="planning time's weight in the total cost (default 200 mm/s)")
     p.add_argument("--decision-budget", type=non_negative_float, default=DECISION_BUDGET_S,

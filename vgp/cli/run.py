@@ -18,6 +18,7 @@ from vgp.errors import InputError
 
 def cmd_run(args: argparse.Namespace) -> int:
     from vgp.planning import load_scenario
+    from vgp.planning.budget import check_file, start_clock
     from vgp.replan.disturb import Schedule, load_events
     from vgp.replan.domain import adapter_for
     from vgp.replan.learning import TIME_WEIGHT_MM_PER_S, Learner
@@ -26,6 +27,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     if args.symbolic and args.video:
         raise InputError("--video needs the simulation: drop --symbolic")
+    started = start_clock()
+    check_file(args.scenario, args.time_limit)
+    deadline = None if args.time_limit is None else started + args.time_limit
+    if args.time_limit is not None and args.improve >= args.time_limit:
+        raise InputError(f"--improve {args.improve:g} does not fit in --time-limit "
+                         f"{args.time_limit:g}")
     scenario = load_scenario(args.scenario)
     events = load_events(args.scenario, scenario)
     adapter = adapter_for(scenario)
@@ -48,7 +55,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         learner = Learner.load(base, adapter.domain, args.seed, weight, prefix,
                                "crossing" if args.policy == "paper" else "wins")
         episode = learner.episodes
-        replanner = Replanner(adapter, args.policy, base, learner, time_limit=args.time_limit,
+        replanner = Replanner(adapter, args.policy, base, learner,
+                              time_limit=args.plan_time_limit,
                               decision_budget_s=args.decision_budget or None,
                               time_weight=weight, episode=episode, seed=args.seed)
         out = sys.stderr
@@ -58,7 +66,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             out.flush()
 
         try:
-            report = run_episode(adapter, world, replanner, monitor=monitor)
+            report = run_episode(adapter, world, replanner, monitor=monitor, deadline=deadline)
         finally:
             world.close()
         if args.improve > 0:

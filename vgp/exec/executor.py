@@ -134,7 +134,10 @@ def _run(
     if observer is not None:
         observer.started(sim)
     results: list[StepResult] = []
+    deadline = sim.options.deadline
     for i, action in enumerate(plan):
+        if deadline is not None and time.monotonic() >= deadline:
+            break
         if before_step is not None:
             log.extend(before_step(i, action))
         try:

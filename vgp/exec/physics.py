@@ -63,6 +63,8 @@ class SimOptions:
     suction_reach_m: float = 0.004  # cup-to-top gap the vacuum still seals
     grasp_dwell_s: float = 0.1  # vacuum builds up before the lift
     release_dwell_s: float = 0.2  # body settles before the lift
+    # time.monotonic() after which no further step starts (the command's --time-limit)
+    deadline: float | None = None
 
 
 class Failure(Enum):

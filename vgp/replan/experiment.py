@@ -26,6 +26,7 @@ from __future__ import annotations
 import itertools
 import math
 import statistics
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -148,6 +149,7 @@ class Result:
     # Per learning policy and domain ("mixed_pieces", "paper.port", ...) and episode: thr
     # after it, and per alternative the mean cost of its decisions in it (None: none taken).
     curves: dict[str, list[dict[str, float | None]]]
+    stopped: str | None = None  # why the campaign ended before its last episode
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {}
@@ -177,9 +179,10 @@ class Result:
 
 def run_experiment(
     cfg: Config, base: Any, world_factory: WorldFactory = symbolic_world,
-    progress: Callable[[str], None] | None = None,
+    progress: Callable[[str], None] | None = None, deadline: float | None = None,
 ) -> Result:
-    """Run every policy on every episode of every domain (module doc)."""
+    """Run every policy on every episode of every domain (module doc); at ``deadline``
+    (``time.monotonic()``) stop, with what finished before it (``Result.stopped`` says so)."""
     for p in cfg.policies:
         if p not in POLICIES:
             raise InputError(f"unknown policy '{p}' (known: {', '.join(POLICIES)})")
@@ -190,12 +193,15 @@ def run_experiment(
                 for p in cfg.policies if p in LEARNING for d in cfg.domains}
     curves: dict[str, list[dict[str, float | None]]] = {
         f"{_prefix(p)}{d}": [] for p in cfg.policies if p in LEARNING for d in cfg.domains}
+    total, done = cfg.episodes * len(cfg.domains) * len(cfg.policies), 0
     for e in range(cfg.episodes):
         for domain in cfg.domains:
+            if _past(deadline):
+                return Result(cfg, totals, curves, _stopped(done, total))
             # Ground the scenario once, untimed: the planner keeps groundings across calls,
             # and the first policy must not pay for what the others reuse.
             warm = scenario_for(domain, cfg, e % max(1, cfg.scenarios))
-            warm.plan(warm.initial(), None, cfg.time_limit)
+            warm.plan(warm.initial(), None, _cut(cfg.time_limit, deadline))
             for policy in cfg.policies:
                 adapter = scenario_for(domain, cfg, e % max(1, cfg.scenarios))
                 schedule = Schedule(domain, (), cfg.events, cfg.seed * 100_003 + e)
@@ -206,9 +212,12 @@ def run_experiment(
                                       namespace=f"{policy}/", episode=e, seed=cfg.seed)
                 world = world_factory(adapter, schedule, e)
                 try:
-                    report = run_episode(adapter, world, replanner)
+                    report = run_episode(adapter, world, replanner, deadline=deadline)
                 finally:
                     world.close()
+                if _past(deadline):  # an episode cut short is not a result
+                    return Result(cfg, totals, curves, _stopped(done, total))
+                done += 1
                 totals[policy][domain].add(report, cfg.time_weight, f"{domain} episode {e}")
                 which = (policy, domain, e % max(1, cfg.scenarios))
                 if which not in improved and replanner.uses_planbase:
@@ -226,6 +235,18 @@ def run_experiment(
                              f"{report.planning_time_s:6.3f} s  replans "
                              + " ".join(f"{a} {n}" for a, n in report.replans.items()))
     return Result(cfg, totals, curves)
+
+
+def _past(deadline: float | None) -> bool:
+    return deadline is not None and time.monotonic() >= deadline
+
+
+def _cut(limit: float, deadline: float | None) -> float:
+    return limit if deadline is None else max(min(limit, deadline - time.monotonic()), 1e-3)
+
+
+def _stopped(done: int, total: int) -> str:
+    return f"time limit reached after {done} of {total} episode runs"
 
 
 def _prefix(policy: str) -> str:

@@ -111,10 +111,13 @@ def edit_distance(a: Sequence[str], b: Sequence[str]) -> int:
 def run_episode(
     adapter: Adapter, world: World, replanner: Replanner, *,
     max_steps: int | None = None, monitor: Callable[[StepLine], None] | None = None,
-    store: bool = True,
+    store: bool = True, deadline: float | None = None,
 ) -> EpisodeReport:
-    """Plan from the initial state, then execute and monitor until the goal (module doc)."""
+    """Plan from the initial state, then execute and monitor until the goal (module doc);
+    stop unsuccessful at ``deadline`` (``time.monotonic()``), planner calls cut to it."""
     start_wall, planned_wall = time.monotonic(), replanner.planning_wall_s
+    if deadline is not None:
+        replanner.deadline = deadline
     expected: State = adapter.initial()
     first = replanner.initial_plan(expected)
     planning = first.time_s
@@ -170,6 +173,9 @@ def run_episode(
         if step >= limit:
             return report(False, f"step limit {limit} reached", travel, executed, lines,
                           decisions, observed, initial_mm)
+        if deadline is not None and time.monotonic() >= deadline:
+            return report(False, f"time limit reached after {step} steps", travel, executed,
+                          lines, decisions, observed, initial_mm)
         action = plan[i]
         events = world.disturb(step, action)
         rep = world.execute(step, action)

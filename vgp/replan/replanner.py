@@ -107,6 +107,8 @@ class Replanner:
         self.base = base
         self.learner = learner
         self.time_limit = time_limit
+        # the command's end (time.monotonic()): planner calls are cut to what is left of it
+        self.deadline: float | None = None
         self.time_weight = time_weight
         self.problem_key = namespace + adapter.problem_key
         self.max_distance = max_distance
@@ -131,6 +133,9 @@ class Replanner:
         if target is not None and limit is not None:
             # A repair or a bridge is meant to be short; a long search for one does not pay.
             limit = min(limit, REPAIR_TIME_LIMIT_S)
+        if self.deadline is not None:
+            left = max(self.deadline - time.monotonic(), 1e-3)
+            limit = left if limit is None else min(limit, left)
         res = self.adapter.plan(state, target, limit)
         self.planning_s += res.time_s
         self.planning_wall_s += res.wall_s
@@ -161,6 +166,8 @@ class Replanner:
         this one. True when a path was filed."""
         if self.base is None or not self.uses_planbase or time_s <= 0:
             return False
+        if self.deadline is not None and time.monotonic() + time_s > self.deadline:
+            return False  # it would not fit in what is left of the command's limit
         res = self.adapter.plan(state, None, time_s, anytime=True)
         if not res.solved or self.adapter.reaches_goal(state, res.plan) is None:
             return False
