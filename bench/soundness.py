@@ -3,7 +3,8 @@ replayed by an oracle written apart from the planner (tests/oracle/replay_checke
 the YAML itself) and by unified-planning's validator on the exported PDDL; the cost is
 recomputed by both. Any disagreement (validity or cost) is a bug and is kept with its scenario.
 
-    python bench/soundness.py [--mixed 200] [--port 200] [--seed 0] [--time-limit 20] [--out DIR]
+    python bench/soundness.py [--mixed 200] [--port 200] [--seed 0] [--time-limit 20]
+                              [--size small|large] [--out DIR]
 
 Port scenarios cycle over both cost models x restricted/free relocations. Each command runs in
 a forked child (tests/fuzz/runner.py) with a wall timeout; a scenario without a plan is
@@ -34,8 +35,14 @@ PORT_VARIANTS = [(cost, restricted) for cost in ("travel", "relocations")
                  for restricted in (False, True)]
 
 
+# the largest board and port sides drawn: --large goes past the small default ones
+SIZES = {"small": {"side": 5, "depth": 2, "width": 3, "height": 3},
+         "large": {"side": 8, "depth": 3, "width": 6, "height": 5}}
+SIZE = dict(SIZES["small"])  # the sizes in use; main() sets them
+
+
 def mixed_argv(rng: random.Random, seed: int) -> list[str]:
-    rows, cols = rng.randint(1, 5), rng.randint(2, 5)
+    rows, cols = rng.randint(1, SIZE["side"]), rng.randint(2, SIZE["side"])
     blocks = rng.randint(1, rows * cols - 1)
     return ["generate", "mixed-pieces", "--rows", str(rows), "--cols", str(cols),
             "--blocks", str(blocks), "--labels", str(rng.randint(1, min(6, blocks))),
@@ -44,7 +51,8 @@ def mixed_argv(rng: random.Random, seed: int) -> list[str]:
 
 def port_argv(rng: random.Random, seed: int, variant: int) -> list[str]:
     cost, restricted = PORT_VARIANTS[variant % len(PORT_VARIANTS)]
-    depth, width, height = rng.randint(1, 2), rng.randint(2, 3), rng.randint(2, 3)
+    depth, width = rng.randint(1, SIZE["depth"]), rng.randint(2, SIZE["width"])
+    height = rng.randint(2, SIZE["height"])
     in_port = rng.randint(1, max(1, depth * width * height // 2))
     on_ship = rng.randint(0, 2)
     argv = ["generate", "port", "--seed", str(seed), "--depth", str(depth), "--width",
@@ -190,10 +198,14 @@ def main() -> None:
     ap.add_argument("--port", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--time-limit", type=float, default=20)
+    ap.add_argument("--size", choices=SIZES, default="small",
+                    help="small: boards up to 5x5, ports up to 2 bays x 3 columns x 3 tiers; "
+                    "large: boards up to 8x8, ports up to 3 x 6 x 5")
     ap.add_argument("--out", type=Path, default=Path("soundness-out"))
     ap.add_argument("--recheck", nargs="+", type=Path, metavar="FILE",
                     help="judge these saved scenarios (kind from the file name) instead")
     args = ap.parse_args()
+    SIZE.update(SIZES[args.size])
     start = time.monotonic()
     if args.recheck:
         runner.preload()
