@@ -185,7 +185,8 @@ def test_video_and_snapshots(
     files = sorted(p.name for p in pngs.iterdir())
     assert files[0] == "step-000-start.png" and files[-1] == "step-008.png" and len(files) == 9
     snap = cv2.imread(str(pngs / "step-008.png"))
-    assert snap is not None and snap.shape == (64, 192, 3)  # perspective and top side by side
+    # perspective and top side by side, under a 16 px label strip
+    assert snap is not None and snap.shape == (64 + 16, 192, 3)
     cap = cv2.VideoCapture(str(video))
     assert cap.isOpened()
     assert int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)) == 192

@@ -56,7 +56,9 @@ def test_run_symbolic_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
             "final_state_matches_goal"} <= set(out)
     assert out["success"] and out["final_state_matches_goal"]
     assert sum(out["replans"].values()) >= 1
-    assert "step   3" in captured.err and "mixed" in captured.err  # one line per step
+    # one line per step, counted from 1: the mix before the 4th step is on step 4's line
+    mixed = [line for line in captured.err.splitlines() if "mixed" in line]
+    assert len(mixed) == 1 and mixed[0].startswith("step   4 "), captured.err
     # A second run learns on from the first one's values.
     assert main(["run", str(scenario), "--symbolic", "--db", str(db)]) == 0
     assert "success" in capsys.readouterr().out

@@ -50,7 +50,7 @@ def test_goal_reached_after_a_scheduled_mix(policy: str, tmp_path: Path) -> None
         assert ad.goal_reached(world.state)
         assert world.events and world.events[0].moves  # the mix happened
         hit = next(line for line in lines if line.events)
-        assert hit.step == 3 and hit.dm > 0 and hit.decision is not None
+        assert hit.step == 4 and hit.dm > 0 and hit.decision is not None
         assert "mixed" in hit.text() and "->" in hit.text()
         assert sum(r.replans.values()) >= 1 and r.plan_changes > 0
         assert r.travel_mm == pytest.approx(sum(line.travel_mm for line in lines))

@@ -82,8 +82,8 @@ def test_scheduled_mix_is_seen_by_vision_recovered_and_the_goal_reached() -> Non
         goal_in_sim = rec.world.goal_reached()
     finally:
         rec.close()
-    lines = {line.step: line for line in report.lines}
-    # The mix moved blocks in MuJoCo before step `at` ...
+    lines = {line.step - 1: line for line in report.lines}  # by steps done before it
+    # The mix moved blocks in MuJoCo before step `at` (0-based, as the scenario counts) ...
     assert lines[at].events and "mixed" in lines[at].events[0], lines[at]
     assert any("->" in e for e in rec.world.events)
     # ... vision saw it (the observation is off the expected model, so the monitor replanned)
@@ -275,7 +275,7 @@ def test_vgp_run_films_the_demo(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
     read, and a JSON report."""
     import json
 
-    import cv2
+    import imageio_ffmpeg
 
     from vgp.cli import main
 
@@ -285,13 +285,13 @@ def test_vgp_run_films_the_demo(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
     out = json.loads(capsys.readouterr().out)
     assert out["success"] and out["final_state_matches_goal"]
     assert sum(out["replans"].values()) >= 1
-    cap = cv2.VideoCapture(str(video))
-    try:
-        assert cap.get(cv2.CAP_PROP_FRAME_COUNT) > 100
-        assert (cap.get(cv2.CAP_PROP_FRAME_WIDTH), cap.get(cv2.CAP_PROP_FRAME_HEIGHT)) == (
-            3 * 480, 360)
-    finally:
-        cap.release()
+    reader = imageio_ffmpeg.read_frames(str(video))
+    meta = next(reader)
+    reader.close()
+    # H.264 in yuv420p, which browsers play; three 480 x 360 panels under 24 px labels
+    assert meta["codec"] == "h264" and meta["pix_fmt"].startswith("yuv420p"), meta
+    assert meta["size"] == (3 * 480, 360 + 24)
+    assert imageio_ffmpeg.count_frames_and_secs(str(video))[0] > 100
 
 
 def test_perturbed_camera_still_reads_the_true_board() -> None:

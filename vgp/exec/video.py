@@ -3,6 +3,10 @@
 Shared by ``vgp execute`` (:mod:`vgp.cli.execute`) and ``vgp run`` (the simulated world of
 :mod:`vgp.replan.sim_world`). OpenCV loads when a :class:`Frames` is made, not on import, so
 the CLI's start-up stays light.
+
+The video is H.264 in yuv420p (what browsers, GitHub, Jupyter and VS Code play), written by
+the ffmpeg binary that the ``imageio-ffmpeg`` wheel ships: nothing is downloaded at run time.
+Every panel has a label strip above it naming what it shows.
 """
 
 from __future__ import annotations
@@ -31,11 +35,10 @@ class Frames:
 
     def __init__(self, video: str | None, png_dir: str | None, size: tuple[int, int],
                  fps: float, side: Callable[[], np.ndarray | None] | None = None,
-                 top_arm: bool = True) -> None:
-        import cv2
-
+                 top_arm: bool = True, side_label: Callable[[], str] | None = None) -> None:
         self.size, self.fps = size, fps
         self.side, self.top_arm = side, top_arm
+        self.side_label = side_label or (lambda: "what vision read")
         self.caption = "start"
         self.pngs: list[str] = []
         self.frames = 0
@@ -50,32 +53,43 @@ class Frames:
         if video:
             if Path(video).suffix.lower() != ".mp4":
                 raise InputError("the video must be an .mp4 file", video)
-            w, h = size
-            panels = 3 if side is not None else 2
-            writer = cv2.VideoWriter(video, cv2.VideoWriter.fourcc(*"mp4v"), fps,
-                                     (panels * w, h))
-            if not writer.isOpened():
-                raise VgpError(f"{video}: cannot write mp4 video: this OpenCV build "
-                               f"({cv2.__version__}) has no 'mp4v' writer or the path is not "
-                               "writable; use --png-dir for snapshots instead")
-            self.writer = writer
+            self.writer = _H264Writer(video, self.frame_shape(), fps)
         self.video = video
 
+    def frame_shape(self) -> tuple[int, int]:
+        """(width, height) of a whole frame: the panels side by side under their labels,
+        padded to even sizes (yuv420p halves both)."""
+        w, h = self.size
+        panels = 3 if self.side is not None else 2
+        return _even(panels * w), _even(h + _label_px(h))
+
     def image(self, sim: ArmSimulation) -> np.ndarray:
+        """One frame (RGB): the labelled panels, the caption written over the first."""
         import cv2
         import numpy as np
 
         w, h = self.size
         pictures = [sim.render("perspective", w, h), sim.render("top", w, h,
                                                                show_arm=self.top_arm)]
+        labels = ["scene (perspective camera)",
+                  "top camera" + ("" if self.top_arm else " (as vision sees it, no arm)")]
         if self.side is not None:
             pictures.append(_letterbox(self.side(), w, h))
-        both = np.hstack(pictures)
-        bgr = np.ascontiguousarray(cv2.cvtColor(both, cv2.COLOR_RGB2BGR))
+            labels.append(self.side_label())
+        strip = _label_px(h)
+        panels = [np.vstack([_label(text, w, strip), np.ascontiguousarray(p[..., :3])])
+                  for text, p in zip(labels, pictures, strict=True)]
+        rgb = np.hstack(panels)
+        fw, fh = self.frame_shape()
+        if rgb.shape[:2] != (fh, fw):  # odd sizes: pad to even with black
+            padded = np.zeros((fh, fw, 3), np.uint8)
+            padded[: rgb.shape[0], : rgb.shape[1]] = rgb
+            rgb = padded
         scale = max(0.35, h / 600)
-        cv2.putText(bgr, self.caption, (8, 8 + round(30 * scale)), cv2.FONT_HERSHEY_SIMPLEX,
-                    scale, (255, 255, 255), max(1, round(2 * scale)), cv2.LINE_AA)
-        return bgr
+        cv2.putText(rgb, self.caption, (8, strip + 8 + round(30 * scale)),
+                    cv2.FONT_HERSHEY_SIMPLEX, scale, (255, 255, 255), max(1, round(2 * scale)),
+                    cv2.LINE_AA)
+        return rgb
 
     def _frame(self, sim: ArmSimulation) -> None:
         self.writer.write(self.image(sim))
@@ -86,7 +100,7 @@ class Frames:
 
         assert self.png_dir is not None
         path = self.png_dir / name
-        if not cv2.imwrite(str(path), self.image(sim)):
+        if not cv2.imwrite(str(path), cv2.cvtColor(self.image(sim), cv2.COLOR_RGB2BGR)):
             raise VgpError(f"{path}: cannot write the PNG snapshot")
         self.pngs.append(str(path))
 
@@ -95,6 +109,10 @@ class Frames:
         if self.writer is not None:
             for _ in range(max(1, round(self.fps * seconds))):
                 self._frame(sim)
+
+    @staticmethod
+    def result_caption(index: int, ok: bool) -> str:
+        return f"after step {index + 1}: {'ok' if ok else 'FAILED'}"
 
     # ExecutionObserver
     def started(self, sim: ArmSimulation) -> None:
@@ -107,7 +125,7 @@ class Frames:
         self.caption = f"step {index + 1}: (" + " ".join((action.name, *action.args)) + ")"
 
     def stepped(self, sim: ArmSimulation, result: StepResult) -> None:
-        self.caption = f"after step {result.index + 1}: {'ok' if result.ok else 'FAILED'}"
+        self.caption = self.result_caption(result.index, result.ok)
         self.hold(sim, 0.5)  # the result, for half a second
         if self.png_dir is not None:
             self._png(sim, f"step-{result.index + 1:03d}.png")
@@ -116,6 +134,65 @@ class Frames:
         if self.writer is not None:
             self.writer.release()
             self.writer = None
+
+
+class _H264Writer:
+    """Frames (RGB, one size) to an H.264 yuv420p mp4 through imageio-ffmpeg's ffmpeg."""
+
+    def __init__(self, path: str, size: tuple[int, int], fps: float) -> None:
+        try:
+            import imageio_ffmpeg
+        except ImportError as e:
+            raise VgpError(f"cannot write mp4 video: imageio-ffmpeg is not installed ({e}); "
+                           "use --png-dir for snapshots instead") from None
+        try:
+            with open(path, "wb"):  # refuse an unwritable path here, not at the first frame
+                pass
+        except OSError as e:
+            raise InputError(f"cannot write the video: {e.strerror}", path) from None
+        self.path, self.size = path, size
+        # faststart: the index first, so a browser plays the file while it loads
+        self._gen = imageio_ffmpeg.write_frames(
+            path, size, fps=fps, codec="libx264", pix_fmt_in="rgb24", pix_fmt_out="yuv420p",
+            quality=None, macro_block_size=1, ffmpeg_log_level="error",
+            output_params=["-crf", "23", "-preset", "veryfast", "-movflags", "+faststart"])
+        self._gen.send(None)
+
+    def write(self, rgb: np.ndarray) -> None:
+        import numpy as np
+
+        self._gen.send(np.ascontiguousarray(rgb))
+
+    def release(self) -> None:
+        try:
+            self._gen.close()
+        except (OSError, RuntimeError) as e:  # ffmpeg failed (disk full, ...)
+            raise VgpError(f"{self.path}: writing the video failed: {e}") from None
+
+
+def _label_px(h: int) -> int:
+    """Height of the label strip above panels ``h`` pixels high."""
+    return _even(max(16, round(h / 15)))
+
+
+def _even(n: int) -> int:
+    return n + (n % 2)
+
+
+def _label(text: str, w: int, h: int) -> np.ndarray:
+    """A dark strip ``w`` x ``h`` with ``text`` in it (RGB)."""
+    import cv2
+    import numpy as np
+
+    strip = np.full((h, w, 3), 40, np.uint8)
+    scale = 0.6 * h / 24
+    thick = max(1, round(h / 24))
+    (tw, _), _ = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, scale, thick)
+    if tw > w - 8:  # too long for the panel: smaller, not cut
+        scale *= (w - 8) / tw
+    cv2.putText(strip, text, (4, round(h * 0.72)), cv2.FONT_HERSHEY_SIMPLEX, scale,
+                (235, 235, 235), thick, cv2.LINE_AA)
+    return strip
 
 
 def _letterbox(rgb: np.ndarray | None, w: int, h: int) -> np.ndarray:

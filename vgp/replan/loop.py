@@ -31,7 +31,7 @@ from vgp.replan.world import State, World
 class StepLine:
     """One step of the monitoring output."""
 
-    step: int
+    step: int  # counted from 1, as the video, the events ("before step N") and the report
     action: str
     events: list[str]
     ok: bool
@@ -185,7 +185,7 @@ def run_episode(
         i += 1
         step += 1
         dm = adapter.dm(expected, observed)
-        line = StepLine(step - 1, str(action), events, rep.ok, rep.travel_mm, dm,
+        line = StepLine(step, str(action), events, rep.ok, rep.travel_mm, dm,
                         message=rep.message, remaining=len(plan) - i)
         if dm > 0:
             d = replanner.decide(observed, expected, plan[i:], dm, step)

@@ -56,7 +56,6 @@ from vgp.exec.camera import Perturbation, capture, release_renderers
 from vgp.exec.ik import IKError
 from vgp.exec.motion import action_cell
 from vgp.exec.physics import ARM_GEOM_GROUP, ArmSimulation, SimOptions
-from vgp.exec.physics import StepResult as SimStepResult
 from vgp.exec.port_moves import port_move
 from vgp.exec.port_sim import PortSimulation
 from vgp.exec.sim import Simulation
@@ -162,11 +161,17 @@ class SimWorld:
         self.camera_rng = np.random.default_rng([seed, 1])  # sensor noise, kept apart
         self.recogniser = recogniser or LetterRecogniser.load()
         self._annotated: NDArray[np.uint8] | None = None  # the video's vision picture
+        # The panel names the step whose frame it shows: vision reads after a step, so while
+        # a disturbance is shown it still holds the reading before it.
+        self._annotated_label = "what vision read at the start"
+        self._stepped = 0  # steps executed, for that label
+        self._result_pending = False  # a step's result is still to be shown
         self.frames: Frames | None = None  # first: a bad video path fails before MuJoCo
         if video_path:
             o = self.options
             self.frames = Frames(video_path, None, o.frame_size, o.fps,
-                                 side=lambda: self._annotated, top_arm=False)
+                                 side=lambda: self._annotated, top_arm=False,
+                                 side_label=lambda: self._annotated_label)
         self.sim: Simulation | PortSimulation
         self._belief: State
         if isinstance(scenario, PortScenario):
@@ -239,10 +244,12 @@ class SimWorld:
                 report = StepReport(res.ok, res.travel_mm, res.message)
         self._predict(action, report.ok)
         self._pending = StepTiming(index, label, time.perf_counter() - t0)
+        self._stepped = index + 1
         if self.frames is not None:
-            result = SimStepResult(index, label, report.ok, report.message, report.travel_mm,
-                                   0.0, 0.0, 0.0)
-            self.frames.stepped(self.sim, result)
+            # The result is held once vision has read it (observe), so that the vision
+            # panel shows this step's frame under this step's caption.
+            self.frames.caption = Frames.result_caption(index, report.ok)
+            self._result_pending = True
         return report
 
     def observe(self) -> State:
@@ -255,6 +262,11 @@ class SimWorld:
         self._belief = state
         if self.frames is not None and self.last_observation is not None:
             self._annotated = annotate(self.last_observation)
+            self._annotated_label = (f"what vision read after step {self._stepped}"
+                                     if self._stepped else "what vision read at the start")
+        if self.frames is not None and self._result_pending:
+            self.frames.hold(self.sim, 0.5)
+            self._result_pending = False
         return state
 
     def note(self, text: str, seconds: float = 0.5) -> None:

@@ -552,45 +552,40 @@ def annotate(obs: Observation | PortObservation, scale: int = 1) -> NDArray[np.u
     fit = obs.fit
     s = float(scale)
 
-    def pt(p: NDArray[np.floating]) -> tuple[int, int]:
-        return round(float(p[0]) * s), round(float(p[1]) * s)
-
     cv2.polylines(img, [np.round(fit.corners_px * s).astype(np.int32)], True, (0, 120, 255), 2,
                   cv2.LINE_AA)
-    font = cv2.FONT_HERSHEY_SIMPLEX
     geom = fit.geometry
     if isinstance(obs, Observation):
         grid = fit.cell_corners_px(obs.height_m)
         for row in obs.cells:
             for cell in row:
                 _cell_box(img, grid, cell.row, cell.col, s, _colour(cell.token, cell.flagged))
-                centre = grid[cell.row : cell.row + 2, cell.col : cell.col + 2].reshape(-1, 2
-                                                                                      ).mean(axis=0)
                 label = cell.token if cell.token != "." else ""
-                if label:
-                    x, y = pt(centre)
-                    cv2.putText(img, label, (x - round(12 * s), y + round(2 * s)), font,
-                                0.5 * s, (255, 0, 255), max(1, round(s)), cv2.LINE_AA)
                 if cell.occupied or cell.flagged:
-                    x, y = pt(centre)
-                    cv2.putText(img, f"{cell.confidence:.2f}", (x - round(14 * s),
-                                                             y + round(16 * s)), font,
-                                0.33 * s, (255, 0, 255), max(1, round(s)), cv2.LINE_AA)
+                    label = f"{label} {cell.confidence:.2f}".strip()
+                if label:
+                    _tag(img, label, grid[cell.row : cell.row + 2, cell.col : cell.col + 2], s)
         return img
     for (bay, column), st in obs.stacks.items():
         r, c = geom.rows - bay, column - 1
         grid = fit.cell_corners_px(st.height * geom.cell_m)
         token = st.top or (UNKNOWN_TOKEN if st.height > 0 else ".")
         _cell_box(img, grid, r, c, s, _colour(token, st.flagged))
-        centre = grid[r : r + 2, c : c + 2].reshape(-1, 2).mean(axis=0)
-        x, y = pt(centre)
-        text = f"{token} h{st.height}" if st.height else "h0"
-        cv2.putText(img, text, (x - round(16 * s), y), font, 0.4 * s, (255, 0, 255),
-                    max(1, round(s)), cv2.LINE_AA)
-        if st.height:
-            cv2.putText(img, f"{st.confidence:.2f}", (x - round(14 * s), y + round(14 * s)),
-                        font, 0.33 * s, (255, 0, 255), max(1, round(s)), cv2.LINE_AA)
+        text = f"{token} h{st.height} {st.confidence:.2f}" if st.height else "h0"
+        _tag(img, text, grid[r : r + 2, c : c + 2], s)
     return img
+
+
+def _tag(img: NDArray[np.uint8], text: str, corners: NDArray[np.float64], s: float) -> None:
+    """``text`` on a dark tag in the cell's top-left corner: beside the block, whose own
+    letter stays readable in the middle."""
+    quad = corners.reshape(-1, 2) * s
+    x0, y0 = (round(float(v)) + 2 for v in quad.min(axis=0))
+    font, scale, thick = cv2.FONT_HERSHEY_SIMPLEX, 0.42 * s, max(1, round(s))
+    (tw, th), base = cv2.getTextSize(text, font, scale, thick)
+    cv2.rectangle(img, (x0, y0), (x0 + tw + 2, y0 + th + base + 1), (20, 20, 20), -1)
+    cv2.putText(img, text, (x0 + 1, y0 + th + 1), font, scale, (255, 255, 255), thick,
+                cv2.LINE_AA)
 
 
 def _colour(token: str, flagged: bool) -> tuple[int, int, int]:
