@@ -14,13 +14,17 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 # The main job: plan, execute in MuJoCo, watch with the top camera, replan after the scheduled
-# mix; the video shows both cameras and what vision read. Learned values persist in the plan
-# base under the user's data directory (VGP_DATA_DIR to move it).
-DEMO_VIDEO ?= build/demo.mp4
+# mix; the video shows both cameras and what vision read. The demo learns in its own plan base
+# in build/, started fresh every time, so that every `make demo` behaves the same (the user's
+# own base under the data directory is not touched).
+DEMO_DIR ?= build
+DEMO_VIDEO ?= $(DEMO_DIR)/demo.mp4
+DEMO_DB ?= $(DEMO_DIR)/demo-plans.sqlite
 
 demo: $(STAMP)
-	mkdir -p $(dir $(DEMO_VIDEO))
-	$(BIN)/vgp run problems/mixed_pieces/demo_run.yaml --video $(DEMO_VIDEO)
+	mkdir -p $(DEMO_DIR) $(dir $(DEMO_VIDEO))
+	rm -f $(DEMO_DB) $(DEMO_DB)-wal $(DEMO_DB)-shm
+	$(BIN)/vgp run problems/mixed_pieces/demo_run.yaml --video $(DEMO_VIDEO) --db $(DEMO_DB)
 
 lint: $(STAMP)
 	$(BIN)/ruff check vgp tests bench

@@ -291,7 +291,8 @@ def test_vgp_run_films_the_demo(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
     # H.264 in yuv420p, which browsers play; three 480 x 360 panels under 24 px labels
     assert meta["codec"] == "h264" and meta["pix_fmt"].startswith("yuv420p"), meta
     assert meta["size"] == (3 * 480, 360 + 24)
-    assert imageio_ffmpeg.count_frames_and_secs(str(video))[0] > 100
+    frames = imageio_ffmpeg.count_frames_and_secs(str(video))[0]
+    assert frames > 100 and out["video"] == str(video) and out["video_frames"] == frames
 
 
 def test_perturbed_camera_still_reads_the_true_board() -> None:

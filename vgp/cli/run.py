@@ -69,6 +69,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         data = report.to_json()
         data.update(policy=args.policy, threshold=round(learner.thr, 4),
                     total_cost=round(report.total_cost(weight), 1), db=str(base.path))
+        if args.video:
+            data.update(video=args.video, video_frames=world.video_frames,
+                        video_s=round(world.video_frames / world.options.fps, 1))
     if args.json:
         print(json.dumps(data))
     else:
@@ -80,6 +83,9 @@ def cmd_run(args: argparse.Namespace) -> int:
               f"planning {report.planning_time_s:.3f} s"
               f", replans: {replans}; plan stability {report.plan_stability:.2f}; "
               f"thr {learner.thr:.2f}")
+        print(f"plan base: {data['db']}")
+        if args.video:
+            print(f"video: {args.video} ({data['video_frames']} frames, {data['video_s']} s)")
     return 0 if report.success else 1
 
 

@@ -166,6 +166,7 @@ class SimWorld:
         self._annotated_label = "what vision read at the start"
         self._stepped = 0  # steps executed, for that label
         self._result_pending = False  # a step's result is still to be shown
+        self.video_frames = 0  # frames written, once the video is closed
         self.frames: Frames | None = None  # first: a bad video path fails before MuJoCo
         if video_path:
             o = self.options
@@ -280,6 +281,7 @@ class SimWorld:
             self.frames.caption = "end"
             self.frames.hold(self.sim, 1.0)
             self.frames.close()
+            self.video_frames = self.frames.frames
             self.frames = None
         self.sim.close()
         release_renderers()
