@@ -40,6 +40,10 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         time_weight=TIME_WEIGHT_MM_PER_S if args.time_weight is None else args.time_weight,
         rows=args.rows, cols=args.cols, blocks=args.blocks, labels=args.labels,
         improve_s=args.improve, decision_budget_s=args.decision_budget or None)
+    if args.plot:
+        from vgp.replan.plots import check_path
+
+        check_path(args.plot)  # before the episodes, not after
     factory = symbolic_world if args.symbolic else sim_world
     if not args.symbolic:
         try:  # fail before the first episode, cleanly
@@ -59,14 +63,19 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         with PlanBase(path) as base:
             result = run_experiment(cfg, base, factory, progress)
     table = result.to_json()
+    written = []
     if args.plot:
         from vgp.replan.experiment import plot
 
-        plot(result, args.plot)
+        written.append(f"plot: {plot(result, args.plot)}")
     if args.json:
         print(json.dumps(table))
+        for line in written:  # stdout holds the one JSON object
+            sys.stderr.write(line + "\n")
     else:
         print(_table(table, cfg.time_weight))
+        for line in written:
+            print(line)
     return 0
 
 
@@ -108,7 +117,9 @@ def add_parser(sub: Any) -> None:
     x.add_argument("--cols", type=positive_int, default=5)
     x.add_argument("--blocks", type=positive_int, default=8)
     x.add_argument("--labels", type=positive_int, default=3)
-    x.add_argument("--plot", metavar="OUT.png", help="threshold and costs over episodes")
+    x.add_argument("--plot", metavar="OUT.png", help="write a figure of the learning policies' "
+                   "threshold and decision costs over episodes (.png, .svg or .pdf; default: "
+                   "none)")
     x.add_argument("--improve", type=non_negative_float, default=1.0, metavar="S",
                    help="offline anytime improvement of each scenario's plan for the plan-base "
                    "policies: the budget standing for S seconds, untimed (default 1; 0: none)")

@@ -23,8 +23,6 @@ same on every run and machine, apart from the ``*_wall_s`` / ``*_wall_ms`` field
 
 from __future__ import annotations
 
-import itertools
-import math
 import statistics
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -241,70 +239,9 @@ def _curve_point(learner: Learner, r: EpisodeReport, weight: float) -> dict[str,
     return point
 
 
-# ---- the plot ----------------------------------------------------------------------------------
+def plot(result: Result, path: str) -> str:
+    """The learned thresholds and decision costs over episodes (:mod:`vgp.replan.plots`)
+    written to ``path``; returns the path."""
+    from vgp.replan.plots import experiment_figure, save
 
-_COLOURS = {"thr": (40, 40, 200), "planbase": (60, 160, 60), "repair": (200, 120, 30),
-            "replan": (40, 40, 200)}  # BGR
-
-
-def plot(result: Result, path: str) -> None:
-    """A PNG of the learned threshold and the per-alternative decision costs over episodes,
-    one column per domain (drawn with OpenCV, a dependency already, not matplotlib)."""
-    import cv2
-    import numpy as np
-
-    domains = list(result.curves)
-    w, h = 560, 300
-    img = np.full((2 * h + 40, w * max(1, len(domains)), 3), 255, np.uint8)
-    cv2.putText(img, f"vgp experiment: seed {result.config.seed}, events "
-                f"{result.config.events:g}; columns: learned (DOMAIN), paper (paper.DOMAIN)",
-                (10, 24),
-                cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA)
-    for k, domain in enumerate(domains):
-        pts = result.curves[domain]
-        thr = {"thr": [(i + 1, p["thr"]) for i, p in enumerate(pts)]}
-        costs = {alt: [(i + 1, p[alt]) for i, p in enumerate(pts)] for alt in ALTERNATIVES}
-        _chart(img, (k * w, 40, w, h), thr, f"{domain}: threshold thr [dm]")
-        _chart(img, (k * w, 40 + h, w, h), costs,
-               f"{domain}: mean decision cost [mm + {result.config.time_weight:g} mm/s x s]")
-    if not cv2.imwrite(path, img):
-        raise InputError("cannot write the plot (a .png path in a writable folder?)", path)
-
-
-def _chart(img: Any, rect: tuple[int, int, int, int],
-           series: dict[str, list[tuple[int, float | None]]], title: str) -> None:
-    import cv2
-
-    x0, y0, w, h = rect
-    left, right, top, bottom = x0 + 60, x0 + w - 20, y0 + 30, y0 + h - 40
-    font = cv2.FONT_HERSHEY_SIMPLEX
-    cv2.putText(img, title, (x0 + 10, y0 + 18), font, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
-    cv2.rectangle(img, (left, top), (right, bottom), (0, 0, 0), 1)
-    values = [v for pts in series.values() for _, v in pts if v is not None]
-    xs = [x for pts in series.values() for x, _ in pts]
-    if not values:
-        cv2.putText(img, "no data", (left + 10, top + 30), font, 0.5, (90, 90, 90), 1)
-        return
-    lo, hi = min(values), max(values)
-    if math.isclose(lo, hi):
-        lo, hi = lo - 1, hi + 1
-    xmax = max([*xs, 2])
-
-    def px(x: float, y: float) -> tuple[int, int]:
-        return (int(left + (x - 1) / max(1, xmax - 1) * (right - left)),
-                int(bottom - (y - lo) / (hi - lo) * (bottom - top)))
-
-    for frac in (0.0, 0.5, 1.0):
-        v = lo + frac * (hi - lo)
-        cv2.putText(img, f"{v:.4g}", (x0 + 4, px(1, v)[1] + 4), font, 0.35, (60, 60, 60), 1)
-    cv2.putText(img, f"episode 1..{xmax}", (left, bottom + 18), font, 0.4, (60, 60, 60), 1)
-    for i, (name, pts) in enumerate(series.items()):
-        colour = _COLOURS.get(name, (0, 0, 0))
-        known = [px(x, v) for x, v in pts if v is not None]
-        for a, b in itertools.pairwise(known):
-            cv2.line(img, a, b, colour, 2, cv2.LINE_AA)
-        for p in known:
-            cv2.circle(img, p, 2, colour, -1)
-        lx = left + 10 + 110 * i
-        cv2.line(img, (lx, bottom + 30), (lx + 20, bottom + 30), colour, 2)
-        cv2.putText(img, name, (lx + 24, bottom + 34), font, 0.4, (0, 0, 0), 1, cv2.LINE_AA)
+    return save(experiment_figure(result), path)
