@@ -150,3 +150,20 @@ def test_random_schedule_depends_on_seed_and_step_only() -> None:
     assert all(d.kind == "misplace" for k in steps for d in Schedule("port", (), 1.0).due(k))
     with pytest.raises(InputError):
         Schedule("port", (), 1.5)
+
+
+def test_mix_note_names_every_block_drawn() -> None:
+    """``N blocks mixed`` lists N blocks: those moved with their cells, those that stayed."""
+    sc = load_scenario(ROOT / "problems/mixed_pieces/demo.yaml")
+    s = MixedAdapter(sc).initial()  # type: ignore[arg-type]
+    stays = 0
+    for seed in range(40):
+        r = resolve(Disturbance(0, "mix", count=4), sc, s, random.Random(seed))
+        head, _, rest = r.note.partition(": ")
+        moved, _, stayed = rest.partition("; stayed: ")
+        named = (len(moved.split(", ")) if r.moves else 0) + (
+            len(stayed.split(", ")) if stayed else 0)
+        assert head == "4 blocks mixed" and named == 4, r.note
+        assert len(r.moves) == (moved.count("->") if r.moves else 0)
+        stays += bool(stayed)
+    assert stays > 0  # some draw leaves a block in its cell

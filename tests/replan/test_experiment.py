@@ -41,7 +41,8 @@ def test_experiment_json_and_plot(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert stats["outcomes"] > 0
     assert main(["stats", "--db", str(db)]) == 0
     text = capsys.readouterr().out
-    assert "mixed_pieces: thr = " in text and "replan" in text
+    assert "mixed_pieces (learned policy): thr = " in text and "replan" in text
+    assert "extra travel" in text and "mm x dm" in text and "thr: the discrepancy" in text
 
 
 def test_run_symbolic_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

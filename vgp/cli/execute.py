@@ -56,7 +56,11 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
         "read back from the simulator against the goal. Exit 0 when the goal is reached, 1 "
         "when it is not, 2 on bad input or an unreachable plan.")
     p.add_argument("scenario", metavar="SCENARIO.yaml", help="mixed_pieces or port scenario")
-    p.add_argument("--plan", metavar="FILE", help="IPC plan file (default: plan with gps)")
+    p.add_argument("--plan", metavar="FILE", help="IPC plan file, checked against the scenario "
+                   "before it runs (default: plan with gps)")
+    p.add_argument("--unchecked", action="store_true",
+                   help="run a --plan even where it is no valid plan of the scenario (to "
+                   "watch it fail)")
     p.add_argument("--video", metavar="OUT.mp4",
                    help="write an mp4 of the perspective and top cameras side by side")
     p.add_argument("--png-dir", metavar="DIR",
@@ -134,6 +138,25 @@ def _solve(scenario: Scenario, time_limit: float, started: float | None = None) 
     if started is not None:
         check_fits(problem, options, started)
     return plan(problem, options, started=started)
+
+
+def _check_plan(scenario: Scenario, plan: list[Action], lines: list[int], path: str,
+                time_limit: float) -> None:
+    """Refuse a plan file with a step that cannot run in the scenario (what ``vgp validate``
+    rejects) before the arm moves, at that step's line. A plan whose every step runs but that
+    stops short of the goal is run, with a warning: its end state is worth seeing."""
+    from vgp.gps.replay import replay
+    from vgp.planning import load_scenario_problem
+
+    ok, _, why = replay(load_scenario_problem(scenario, time_limit).task, plan)
+    if ok:
+        return
+    m = re.match(r"step (\d+): ", why)
+    if m is None:
+        sys.stderr.write(f"{path}: warning: the plan does not reach the goal: {why}\n")
+        return
+    raise InputError(f"not a valid plan of this scenario, not executed: {why} (--unchecked "
+                     "runs it anyway)", path, lines[int(m[1]) - 1], 1)
 
 
 # ---- frames --------------------------------------------------------------------------------
@@ -253,6 +276,8 @@ def run_execute(args: argparse.Namespace) -> int:
         if args.plan:
             raise InputError(message, args.plan, lines[index], 1)
         raise VgpError(f"the planner's step {index + 1} ({plan[index]}): {message}")
+    if args.plan and not args.unchecked:
+        _check_plan(scenario, plan, lines, args.plan, args.time_limit)
 
     frames = Frames(args.video, args.png_dir, args.frame_size, args.fps) if (
         args.video or args.png_dir) else None
@@ -272,9 +297,13 @@ def run_execute(args: argparse.Namespace) -> int:
             "wall_s": round(wall, 3),
         })
         if frames is not None:
+            from vgp.world.port_layout import container_labels
+
             out["video"] = frames.video
             out["video_frames"] = frames.frames
             out["png"] = frames.pngs
+            if isinstance(scenario, PortScenario):  # the letter on each container's top
+                out["labels"] = container_labels(c.name for c in scenario.containers)
         print(json.dumps(out, allow_nan=False))
     else:
         _print_report(scenario, report, plan, planned_cost, wall, frames)
@@ -283,7 +312,11 @@ def run_execute(args: argparse.Namespace) -> int:
 
 def _print_report(scenario: Scenario, report: AnyReport, plan: Sequence[Action],
                   planned_cost: float | None, wall: float, frames: Frames | None) -> None:
+    from vgp.cli.labels import label_mapping
+
     w = sys.stdout.write
+    if frames is not None and (mapping := label_mapping(scenario)):
+        w(mapping + "\n")
     for e in report.events:
         if e.before_step == 0 and e.kind.value == "drift":
             w(f"event: {e.description}\n")

@@ -33,7 +33,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
                              f"(known: {', '.join(POLICY_CHOICES)})")
     if args.rows < 1 or args.cols < 1 or not 1 <= args.blocks <= args.rows * args.cols:
         raise InputError("--rows/--cols/--blocks: a board needs 1..rows*cols blocks")
-    domains = list(DOMAINS.values()) if args.domain == "both" else [DOMAINS[args.domain]]
+    domains = list(DOMAINS.values()) if args.domain == "both" else [args.domain]
     cfg = Config(
         episodes=args.episodes, domains=domains, seed=args.seed, events=args.events,
         policies=policies, scenarios=args.scenarios, time_limit=args.time_limit,
@@ -44,6 +44,10 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         from vgp.replan.plots import check_path
 
         check_path(args.plot)  # before the episodes, not after
+    if args.report:
+        from vgp.replan.report import make_folder
+
+        make_folder(args.report)
     factory = symbolic_world if args.symbolic else sim_world
     if not args.symbolic:
         try:  # fail before the first episode, cleanly
@@ -68,6 +72,12 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         from vgp.replan.experiment import plot
 
         written.append(f"plot: {plot(result, args.plot)}")
+    if args.report:
+        from vgp.replan.report import write_experiment_report
+
+        page = write_experiment_report(args.report, result, table,
+                                       _table(table, cfg.time_weight))
+        written.append(f"report: {page}")
     if args.json:
         print(json.dumps(table))
         for line in written:  # stdout holds the one JSON object
@@ -77,6 +87,11 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         for line in written:
             print(line)
     return 0
+
+
+def _domain(text: str) -> str:
+    """The YAML's name of a domain, from it or an accepted other spelling."""
+    return {"mixed": "mixed_pieces", "mixed-pieces": "mixed_pieces"}.get(text, text)
 
 
 def _table(table: dict[str, Any], weight: float) -> str:
@@ -106,20 +121,27 @@ def add_parser(sub: Any) -> None:
         description="Run every policy (replan, repair, paper, learned, oracle) on the same seeded "
         "random scenarios and disturbances; report success, cost, travel, planning time and "
         "plan stability per policy.")
-    x.add_argument("--episodes", type=positive_int, default=10, metavar="N")
+    x.add_argument("--episodes", type=positive_int, default=10, metavar="N",
+                   help="episodes per domain, each run once by every policy")
     x.add_argument("--symbolic", action="store_true", help="no physics or vision")
-    x.add_argument("--domain", choices=("mixed", "port", "both"), default="both")
+    x.add_argument("--domain", type=_domain, choices=("mixed_pieces", "port", "both"),
+                   default="both", help="the domain of the episodes, as a scenario's domain: "
+                   "names it (mixed-pieces and mixed are accepted)")
     x.add_argument("--policies", default=",".join(POLICY_CHOICES), metavar="P,P",
                    help="comma-separated subset of " + ", ".join(POLICY_CHOICES))
     x.add_argument("--scenarios", type=positive_int, default=5, metavar="K",
                    help="distinct scenarios per domain, cycled over the episodes (default 5)")
-    x.add_argument("--rows", type=positive_int, default=5)
-    x.add_argument("--cols", type=positive_int, default=5)
-    x.add_argument("--blocks", type=positive_int, default=8)
-    x.add_argument("--labels", type=positive_int, default=3)
+    x.add_argument("--rows", type=positive_int, default=5, help="mixed pieces: board rows")
+    x.add_argument("--cols", type=positive_int, default=5, help="mixed pieces: board columns")
+    x.add_argument("--blocks", type=positive_int, default=8, help="mixed pieces: blocks")
+    x.add_argument("--labels", type=positive_int, default=3,
+                   help="mixed pieces: distinct letters")
     x.add_argument("--plot", metavar="OUT.png", help="write a figure of the learning policies' "
                    "threshold and decision costs over episodes (.png, .svg or .pdf; default: "
                    "none)")
+    x.add_argument("--report", metavar="DIR",
+                   help="write a report into DIR: index.html with the policy table, the "
+                   "learning plot and the JSON (default: none)")
     x.add_argument("--improve", type=non_negative_float, default=1.0, metavar="S",
                    help="offline anytime improvement of each scenario's plan for the plan-base "
                    "policies: the budget standing for S seconds, untimed (default 1; 0: none)")

@@ -60,8 +60,9 @@ def add_parser(sub: Any) -> None:
                        "pair of cells (a 100x100 board: 1e8 values, 3.8 GB): a problem "
                        "above --max-bytes, or that cannot be written within --time-limit, "
                        "is refused up front (exit 2) with its size.")
-    e.add_argument("scenario")
-    e.add_argument("-o", "--output", metavar="FILE")
+    e.add_argument("scenario", metavar="SCENARIO.yaml", help="a mixed_pieces or port scenario")
+    e.add_argument("-o", "--output", metavar="FILE",
+                   help="write the problem to FILE (default: standard output)")
     e.add_argument("--time-limit", type=positive_float, default=None, metavar="S",
                    help="seconds for the whole command (default: none)")
     e.add_argument("--max-bytes", type=positive_int, default=EXPORT_CAP_BYTES,

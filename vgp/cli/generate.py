@@ -9,6 +9,7 @@ from typing import Any
 from vgp.cli.argtypes import cell_size, seed
 from vgp.cli.common import EXIT_OK, Parser, write
 
+OUTPUT_HELP = "write the scenario to FILE (default: standard output)"
 _PORT_HELP = {
     "depth": "bays",
     "width": "columns",
@@ -24,7 +25,7 @@ _PORT_HELP = {
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
-    if args.kind == "mixed-pieces":
+    if args.kind in ("mixed_pieces", "mixed-pieces"):
         from vgp.model import mixed_pieces as mp
 
         mp.check_generate_args(args.rows, args.cols, args.blocks, args.labels)
@@ -41,14 +42,15 @@ def cmd_generate(args: argparse.Namespace) -> int:
 def add_parser(sub: Any) -> None:
     g = sub.add_parser("generate", help="write a random scenario (the paper's random matrices)")
     gs = g.add_subparsers(dest="kind", required=True, parser_class=Parser)
-    gm = gs.add_parser("mixed-pieces", help="random mixed-pieces board")
-    gm.add_argument("--rows", type=int, default=4)
-    gm.add_argument("--cols", type=int, default=4)
-    gm.add_argument("--blocks", type=int, default=6)
+    # The YAML's name of the domain; the hyphenated one of earlier versions is accepted.
+    gm = gs.add_parser("mixed_pieces", aliases=["mixed-pieces"], help="random mixed-pieces board")
+    gm.add_argument("--rows", type=int, default=4, help="board rows")
+    gm.add_argument("--cols", type=int, default=4, help="board columns")
+    gm.add_argument("--blocks", type=int, default=6, help="blocks on the board")
     gm.add_argument("--labels", type=int, default=3, help="distinct letters")
     gm.add_argument("--cell-size", type=cell_size, default=0.05, help="metres between cells")
-    gm.add_argument("--seed", type=seed, default=0)
-    gm.add_argument("-o", "--output", metavar="FILE")
+    gm.add_argument("--seed", type=seed, default=0, help="seed of the random board")
+    gm.add_argument("-o", "--output", metavar="FILE", help=OUTPUT_HELP)
     gp = gs.add_parser("port", help="random port scenario")
     _add_port_arguments(gp)
     for q in (gm, gp):
@@ -59,7 +61,7 @@ def _add_port_arguments(parser: argparse.ArgumentParser) -> None:
     from vgp.model.port import CostModel, generate_port
 
     """The options of ``vgp generate port``: :func:`generate_port`'s keywords and defaults."""
-    parser.add_argument("--seed", type=seed, default=0)
+    parser.add_argument("--seed", type=seed, default=0, help="seed of the random port")
     for name, param in inspect.signature(generate_port).parameters.items():
         flag, default = f"--{name.replace('_', '-')}", param.default
         if name in ("seed", "name"):
@@ -67,11 +69,12 @@ def _add_port_arguments(parser: argparse.ArgumentParser) -> None:
         if isinstance(default, bool):
             parser.add_argument(flag, action="store_true", help=_PORT_HELP[name])
         elif isinstance(default, CostModel):
-            parser.add_argument(flag, choices=[m.value for m in CostModel], default=default.value)
+            parser.add_argument(flag, choices=[m.value for m in CostModel], default=default.value,
+                                help="what a plan's cost counts: arm travel [mm] or relocations")
         else:
             kind = cell_size if name == "cell_size" else type(default)
             parser.add_argument(flag, type=kind, default=default, help=_PORT_HELP[name])
-    parser.add_argument("-o", "--output", metavar="FILE")
+    parser.add_argument("-o", "--output", metavar="FILE", help=OUTPUT_HELP)
 
 
 def _port_yaml(args: argparse.Namespace) -> str:

@@ -21,7 +21,10 @@ def cmd_import_brp(args: argparse.Namespace) -> int:
 
 def add_parser(sub: Any) -> None:
     b = sub.add_parser("import-brp", help="a Caserta block relocation instance as a port scenario")
-    b.add_argument("file", metavar="FILE.dat")
-    b.add_argument("--max-height", type=positive_int, default=None, help="default: tiers + 2")
-    b.add_argument("-o", "--output", metavar="OUT.yaml")
+    b.add_argument("file", metavar="FILE.dat",
+                   help="the instance in Caserta's format (stacks, then each stack's blocks)")
+    b.add_argument("--max-height", type=positive_int, default=None,
+                   help="tiers of the port (default: the instance's tallest stack + 2)")
+    b.add_argument("-o", "--output", metavar="OUT.yaml",
+                   help="write the scenario to OUT.yaml (default: standard output)")
     b.set_defaults(func=cmd_import_brp)

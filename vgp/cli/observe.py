@@ -5,8 +5,9 @@ The simulated top camera (:mod:`vgp.exec.camera`) renders a frame; vision
 
 Prints the observed board in the scenario's own text form (the tokens of its ``initial:``
 block for mixed pieces, of its ``bays:`` block for the port; ``?`` marks a cell or container
-that cannot be read), writes the camera image annotated with the cells, letters and
-confidences (``--png``, like the paper's Fig. 7), and with ``--json`` one JSON object with
+that cannot be read) and a line saying whether it matches the ground truth, writes the
+camera image annotated with the cells, letters and confidences (``--png``, like the paper's
+Fig. 7), and with ``--json`` one JSON object with
 the confidences, the ground truth read back from the simulator and their comparison.
 
 This module is imported by the CLI at start-up: MuJoCo and OpenCV load only when the command
@@ -28,8 +29,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Add the ``observe`` command to the CLI's subparsers; ``func`` is :func:`run_observe`."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "observe", help="render a scenario's scene and read it with the vision pipeline",
-        description=__doc__.splitlines()[0] if __doc__ else None)
-    p.add_argument("scenario", metavar="SCENARIO.yaml")
+        description="Build and render the scenario's scene in the simulator, read the top "
+        "camera's frame with the vision pipeline, print the board as read and whether it "
+        "matches the simulator's ground truth.")
+    p.add_argument("scenario", metavar="SCENARIO.yaml", help="a mixed_pieces or port scenario")
     p.add_argument("--png", metavar="OUT.png", help="write the annotated camera image")
     p.add_argument("--seed", type=seed, default=0,
                    help="seed of the sensor noise and of --perturb (default 0)")
@@ -123,5 +126,24 @@ def run_observe(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(out, default=str))
     else:
+        from vgp.cli.labels import label_mapping
+
         sys.stdout.write(text)
+        print(_verdict(out["comparison"]))
+        if mapping := label_mapping(scenario):
+            print(mapping)
+        if args.png:
+            print(f"annotated image: {args.png}")
     return 0
+
+
+def _verdict(comparison: dict[str, Any]) -> str:
+    """One line: does the reading match the simulator's ground truth, and where not."""
+    diffs = comparison["differences"]
+    if comparison["dm"] == 0 and not comparison["add"] and not comparison["delete"]:
+        return "matches the ground truth (read back from the simulator)"
+    where = "; ".join(
+        f"{d['kind']} {d['label'] or ''} {d['expected'] or '-'} -> {d['observed'] or '-'}"
+        .replace("  ", " ") for d in diffs) or "predicates differ"
+    return (f"DIFFERS from the ground truth (read back from the simulator): dm "
+            f"{comparison['dm']:g}; {where}")

@@ -17,6 +17,7 @@ from vgp.errors import InputError
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from vgp.cli.labels import label_mapping
     from vgp.planning import load_scenario
     from vgp.replan.disturb import Schedule, load_events
     from vgp.replan.domain import adapter_for
@@ -26,6 +27,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     if args.symbolic and args.video:
         raise InputError("--video needs the simulation: drop --symbolic")
+    if args.report:
+        from vgp.replan.report import make_folder
+
+        make_folder(args.report)  # before the run, not after
+        if not args.video and not args.symbolic:  # the page shows the video
+            args.video = str(Path(args.report) / "run.mp4")
     scenario = load_scenario(args.scenario)
     events = load_events(args.scenario, scenario)
     adapter = adapter_for(scenario)
@@ -52,6 +59,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                               decision_budget_s=args.decision_budget or None,
                               time_weight=weight, episode=episode, seed=args.seed)
         out = sys.stderr
+        if args.video and (mapping := label_mapping(adapter.scenario)):
+            out.write(mapping + "\n")
 
         def monitor(line: StepLine) -> None:
             out.write(line.text() + "\n")
@@ -72,6 +81,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         if args.video:
             data.update(video=args.video, video_frames=world.video_frames,
                         video_s=round(world.video_frames / world.options.fps, 1))
+    if args.report:
+        from vgp.replan.report import write_run_report
+
+        page = write_run_report(args.report, adapter, report, data, args.video,
+                                f"vgp run {Path(args.scenario).name} (policy {args.policy}, "
+                                f"seed {args.seed})")
+        data["report"] = str(page)
     if args.json:
         print(json.dumps(data))
     else:
@@ -86,6 +102,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"plan base: {data['db']}")
         if args.video:
             print(f"video: {args.video} ({data['video_frames']} frames, {data['video_s']} s)")
+        if args.report:
+            print(f"report: {data['report']}")
     return 0 if report.success else 1
 
 
@@ -95,8 +113,15 @@ def add_parser(sub: Any) -> None:
         description="Plan, execute step by step, observe after every step and replan on a "
         "discrepancy, choosing plan base, repair or replan; learned values persist in the "
         "plan base. In MuJoCo with vision unless --symbolic.")
-    r.add_argument("scenario", metavar="SCENARIO.yaml")
-    r.add_argument("--video", metavar="OUT.mp4", help="record the simulation")
+    r.add_argument("scenario", metavar="SCENARIO.yaml",
+                   help="a mixed_pieces or port scenario; its events: are the scheduled "
+                   "disturbances")
+    r.add_argument("--video", metavar="OUT.mp4",
+                   help="record the simulation: both cameras and what vision read, H.264 "
+                   "(default: none)")
+    r.add_argument("--report", metavar="DIR",
+                   help="write a run report into DIR: index.html with the video, boards, a "
+                   "step timeline, plots and the JSON (default: none)")
     r.add_argument("--symbolic", action="store_true",
                    help="no physics or vision: steps and disturbances act on the symbolic state")
     r.add_argument("--policy", choices=POLICY_CHOICES, default="learned",

@@ -23,11 +23,15 @@ def cmd_stats(args: argparse.Namespace) -> int:
             for n, rows in by_name.items()}
         print(json.dumps(stats))
         return 0
-    print(f"plan base {stats['path']}: {stats['problems']} problems, {stats['states']} states "
-          f"{stats['states_by_domain']}, {stats['outcomes']} decisions "
-          f"{stats['outcomes_by_alternative']}")
+    print(f"plan base {stats['path']}:")
+    print(f"  {stats['problems']} problems, {stats['states']} states filed"
+          + _counts(stats["states_by_domain"]))
+    print(f"  {stats['outcomes']} replanning decisions recorded"
+          + _counts(stats["outcomes_by_alternative"]))
     from vgp.replan.learning import ALTERNATIVES, Learner
 
+    if any(n.endswith(".thr") for n in stats["params"]):
+        print(LEGEND)
     params: dict[str, float] = stats["params"]
     for name in sorted(n for n in params if n.endswith(".thr")):
         prefix, _, domain = name.removesuffix(".thr").rpartition(".")
@@ -37,14 +41,26 @@ def cmd_stats(args: argparse.Namespace) -> int:
         rows = by_name.get(name, [])
         shown = rows if args.history == 0 else rows[-args.history:]
         trail = " <- ".join(f"{v:.3f}" for _, _, v, _, _ in reversed(shown))
-        print(f"{prefix}{domain}: thr = {learner.thr:.4f} after {learner.episodes} episodes "
-              f"({len(rows)} changes; newest first: {trail})")
+        policy = "paper" if prefix else "learned"
+        print(f"{prefix}{domain} ({policy} policy): thr = {learner.thr:.4f} [dm] after "
+              f"{learner.episodes} episodes ({len(rows)} changes; newest first: {trail})")
         for alt in ALTERNATIVES:
             a, b = learner.extra[alt].coef()
             ta, tb = learner.time[alt].coef()
-            print(f"  {alt:<8s} {learner.samples(alt):4d} samples  extra travel "
-                  f"{a:8.1f} {b:+8.1f} dm mm   planning {ta:7.4f} {tb:+7.4f} dm s")
+            print(f"  {alt:<8s} {learner.samples(alt):4d} samples   extra travel "
+                  f"{a:+8.1f} mm {b:+8.1f} mm x dm   planning {ta:+8.4f} s {tb:+8.4f} s x dm")
     return 0
+
+
+LEGEND = """\
+thr: the discrepancy dm (how far what vision saw is from what the plan expected) above which
+  the policy replans rather than repairs. Per alternative, two lines learned from its
+  decisions: the extra travel its new plan costs over what the old plan had left [mm; below
+  0: shorter], and its planning time [s], each as a + b x dm."""
+
+
+def _counts(by: dict[str, int]) -> str:
+    return (": " + ", ".join(f"{k} {v}" for k, v in by.items())) if by else ""
 
 
 def add_parser(sub: Any) -> None:
@@ -52,5 +68,6 @@ def add_parser(sub: Any) -> None:
     s.add_argument("--db", metavar="PATH", help="plan base file (default: the user's)")
     s.add_argument("--history", type=positive_int, default=5, metavar="N",
                    help="changes shown per value (default 5; 0: all)")
-    s.add_argument("--json", action="store_true")
+    s.add_argument("--json", action="store_true",
+                   help="print one JSON object: counts, learned values and their history")
     s.set_defaults(func=cmd_stats)

@@ -31,10 +31,14 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def add_parser(sub: Any) -> None:
-    v = sub.add_parser("validate", help="check a plan with unified-planning's validator")
-    v.add_argument("domain")
-    v.add_argument("problem")
-    v.add_argument("plan")
-    v.add_argument("--json", action="store_true")
+    v = sub.add_parser("validate", help="check a plan with unified-planning's validator",
+                       description="Replay PLAN on the PDDL problem with unified-planning's "
+                       "validator; print whether it is valid, its cost or the first failing "
+                       "step and why. Exit 0 valid, 1 invalid, 2 bad input.")
+    v.add_argument("domain", metavar="DOMAIN.pddl", help="the PDDL domain")
+    v.add_argument("problem", metavar="PROBLEM.pddl", help="the PDDL problem")
+    v.add_argument("plan", metavar="PLAN", help="the plan, one (action args) a line (IPC)")
+    v.add_argument("--json", action="store_true",
+                   help="print one JSON object: valid, cost, failing_step, reason")
     v.set_defaults(func=cmd_validate)
 

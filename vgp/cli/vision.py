@@ -16,8 +16,12 @@ SHIPPED_MODEL = Path(__file__).resolve().parent.parent / "data" / "letters_mlp.n
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``vgp vision train`` (also ``python -m vgp.vision.train``)."""
     parser.add_argument("--seed", type=seed, default=0, help="seed of the synthetic data")
-    parser.add_argument("-o", "--out", type=Path, default=SHIPPED_MODEL,
-                        help=f"model file to write (default: {SHIPPED_MODEL})")
+    parser.add_argument("-o", "--out", type=Path, default=None,
+                        help="model file to write (default: letters_mlp.npz in the user's data "
+                        "directory: $VGP_DATA_DIR, else $XDG_DATA_HOME/vgp, else "
+                        "~/.local/share/vgp)")
+    parser.add_argument("--force", action="store_true",
+                        help=f"allow --out to replace the shipped model ({SHIPPED_MODEL})")
     parser.add_argument("--per-class", type=int, default=1200,
                         help="training cells per letter (default: 1200)")
     parser.add_argument("--test-boards", type=int, default=60,
@@ -26,11 +30,21 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run_train(args: argparse.Namespace) -> int:
     """Body of ``vgp vision train``: train from the seed, print the held-out report."""
+    from vgp.errors import InputError
+    from vgp.replan.planbase import PlanBase
     from vgp.vision.train import train
 
-    report = train(seed=args.seed, n_per_class=args.per_class, out=args.out,
+    out: Path = args.out or PlanBase.default_path().parent / SHIPPED_MODEL.name
+    if out.resolve() == SHIPPED_MODEL and not args.force:
+        raise InputError("this is the model vgp ships: give --force to replace it", out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"cannot create the model's folder: {e.strerror}", out) from None
+    report = train(seed=args.seed, n_per_class=args.per_class, out=out,
                    test_boards=args.test_boards)
     print(report.summary())
+    print(f"model: {out}")
     return 0
 
 

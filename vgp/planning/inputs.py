@@ -96,7 +96,9 @@ class Problem:
     """A loaded planning input: the engine's task plus what validation and peers need."""
 
     domain_path: Path | None
-    task: Task
+    # The engine's task; None until asked for where the input is a unified-planning problem,
+    # so that constructs the engine refuses (``or``, ``when``) still reach Fast Downward.
+    _task: Task | None
     data: ProblemData | None = None  # set when built from a scenario
     scenario: Scenario | None = None
     problem_path: Path | None = None
@@ -111,6 +113,15 @@ class Problem:
     def from_up(cls, up_problem: Any) -> Problem:
         """A unified-planning problem object (no files: no domain rules by default)."""
         return cls(None, task_from_up(up_problem), _up=up_problem)
+
+    @property
+    def task(self) -> Task:
+        """The engine's task (UnsupportedProblem where the engine cannot plan with it)."""
+        if self._task is None:
+            if self._up is None:
+                raise PlanningError("a problem needs a task or a unified-planning problem")
+            self._task = task_from_up(self._up)
+        return self._task
 
     @property
     def read_by_up(self) -> bool:
@@ -170,8 +181,7 @@ def load(inputs: list[str] | list[Path], time_limit: float | None = None) -> Pro
     if len(inputs) == 2:
         budget.check_pddl_files([Path(p) for p in inputs], time_limit)
         up = parse_problem(inputs[0], inputs[1])
-        task = task_from_up(up)
-        return Problem(Path(inputs[0]), task, problem_path=Path(inputs[1]), _up=up)
+        return Problem(Path(inputs[0]), None, problem_path=Path(inputs[1]), _up=up)
     raise InputError("give a scenario file, or a domain and a problem file")
 
 

@@ -32,6 +32,7 @@ from typing import Any
 from vgp.errors import PlanningError
 from vgp.gps.engine import improve_plan
 from vgp.gps.engine import plan as search
+from vgp.gps.from_up import UnsupportedProblem
 from vgp.gps.ground import GroundTask
 from vgp.gps.replay import replay
 from vgp.gps.search import SearchResult
@@ -83,14 +84,20 @@ def plan(problem: Problem, options: PlanOptions | None = None,
     start = time.monotonic() if started is None else started
     deadline = None if options.time_limit is None else start + options.time_limit
     # Validation fits in the limit: its estimate is kept back from search and improvement.
+    # (a problem read by unified-planning is counted there: Fast Downward plans with PDDL
+    # that the engine's task cannot hold)
+    goals = len(problem.up_problem().goals) if problem.read_by_up else len(problem.task.goal)
     reserve = 0.0 if not options.validate else budget.validation_reserve(
-        _validation_estimate(problem, PLAN_STEPS_PER_GOAL * len(problem.task.goal) + 10),
-        options.time_limit)
+        _validation_estimate(problem, PLAN_STEPS_PER_GOAL * goals + 10), options.time_limit)
     search_deadline = None if deadline is None else deadline - reserve
     if options.planner != "gps":
         out = plan_fd(problem, _left(search_deadline), options.planner)
     else:
-        out = _plan_gps(problem, options, session, search_deadline)
+        try:
+            out = _plan_gps(problem, options, session, search_deadline)
+        except UnsupportedProblem as e:
+            raise UnsupportedProblem(f"{e} (Fast Downward plans with it: --planner fd)"
+                                     ) from None
     if options.validate:
         _validate(problem, out, deadline)
     out.time_s = time.monotonic() - start

@@ -203,7 +203,11 @@ def _resolve_mixed(d: Disturbance, sc: MixedPiecesScenario, s: MixedState, rng: 
         moves = [Move(t, c, dst) for (c, t), dst in zip(chosen, dsts, strict=True) if c != dst]
         what = ", ".join(f"{m.label} {cell_name(_rc(m.src))}->{cell_name(_rc(m.dst))}"
                          for m in moves)
-        return moves, f"{len(chosen)} blocks mixed: {what or 'none moved'}"
+        # Every block drawn is named: one that landed where it was stayed put.
+        stayed = ", ".join(f"{t} at {cell_name(_rc(c))}" for (c, t), dst in
+                           zip(chosen, dsts, strict=True) if c == dst)
+        stayed = f"; stayed: {stayed}" if stayed else ""
+        return moves, f"{len(chosen)} blocks mixed: {what or 'none moved'}{stayed}"
     raise PlanningError(f"a {d.kind} disturbance does not apply to mixed pieces")
 
 
