@@ -20,11 +20,13 @@ $(STAMP): pyproject.toml
 DEMO_DIR ?= build
 DEMO_VIDEO ?= $(DEMO_DIR)/demo.mp4
 DEMO_DB ?= $(DEMO_DIR)/demo-plans.sqlite
+DEMO_REPORT ?= $(DEMO_DIR)/demo-report
 
 demo: $(STAMP)
 	mkdir -p $(DEMO_DIR) $(dir $(DEMO_VIDEO))
 	rm -f $(DEMO_DB) $(DEMO_DB)-wal $(DEMO_DB)-shm
-	$(BIN)/vgp run problems/mixed_pieces/demo_run.yaml --video $(DEMO_VIDEO) --db $(DEMO_DB)
+	$(BIN)/vgp run problems/mixed_pieces/demo_run.yaml --video $(DEMO_VIDEO) --db $(DEMO_DB) \
+	    --report $(DEMO_REPORT)
 
 lint: $(STAMP)
 	$(BIN)/ruff check vgp tests bench

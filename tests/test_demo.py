@@ -32,7 +32,8 @@ def _recipe(target: str) -> list[str]:
     block = re.search(rf"^{target}:.*\n((?:\t.*\n)+)", text, re.M)
     assert block, f"no {target} target"
     variables = _variables(text)
-    return [_expand(line.strip(), variables) for line in block[1].splitlines()]
+    joined = block[1].replace("\\\n", " ")  # continued lines
+    return [_expand(" ".join(line.split()), variables) for line in joined.splitlines()]
 
 
 def test_demo_recipe_starts_its_own_base_in_build_fresh() -> None:
@@ -45,6 +46,7 @@ def test_demo_recipe_starts_its_own_base_in_build_fresh() -> None:
     assert removed < at  # before the run, every time
     assert {db, f"{db}-wal", f"{db}-shm"} <= set(shlex.split(lines[removed])[2:])
     assert run[run.index("--video") + 1].startswith("build/")
+    assert run[run.index("--report") + 1].startswith("build/")
 
 
 def test_demo_twice_from_a_fresh_base_prints_the_same(
@@ -53,8 +55,9 @@ def test_demo_twice_from_a_fresh_base_prints_the_same(
     monkeypatch.chdir(ROOT)
     run = next(shlex.split(line) for line in _recipe("demo") if " run " in line)
     argv = run[1:]
-    i = argv.index("--video")
-    del argv[i : i + 2]
+    for option in ("--video", "--report"):  # the video needs MuJoCo; nothing into build/
+        i = argv.index(option)
+        del argv[i : i + 2]
     argv[argv.index("--db") + 1] = str(tmp_path / "demo-plans.sqlite")
     outputs = []
     for _ in range(2):

@@ -43,6 +43,7 @@ class StepLine:
     decision_wall_s: float = 0.0  # measured; not in the text, which a seed must reproduce
     message: str = ""
     remaining: int = 0  # steps the plan has left after this one (after a decision: the new)
+    choice: Decision | None = field(default=None, repr=False)  # the decision, for reports
 
     def text(self) -> str:
         head = (f"step {self.step:3d} [{self.remaining:3d} left] {self.action:<28s} "
@@ -77,6 +78,7 @@ class EpisodeReport:
     reason: str = ""
     wall_s: float = 0.0
     planning_wall_s: float = 0.0  # every planner call of the episode on the clock
+    final_state: State | None = field(default=None, repr=False)  # as last observed
 
     def total_cost(self, weight: float) -> float:
         return total_cost(self.travel_mm, self.planning_time_s, weight)
@@ -135,7 +137,7 @@ def run_episode(
             sum(d.decision_wall_s for d in decisions),
             dict(replans), matches, orig, done, changes,
             1.0 - changes / longest, initial_mm, lines, decisions, reason,
-            time.monotonic() - start_wall, replanner.planning_wall_s - planned_wall)
+            time.monotonic() - start_wall, replanner.planning_wall_s - planned_wall, final)
 
     if not first.solved:
         return report(False, f"no initial plan: {first.message or first.status}", 0.0, [], [],
@@ -191,6 +193,7 @@ def run_episode(
             d = replanner.decide(observed, expected, plan[i:], dm, step)
             planning += d.spent_s
             line.why, line.decision_wall_s, line.planning_s = d.why, d.decision_wall_s, d.spent_s
+            line.choice = d
             if not d.ok:
                 lines.append(line)
                 if monitor:

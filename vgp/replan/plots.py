@@ -114,9 +114,10 @@ def experiment_figure(result: Result) -> Figure:
 
 def line_figure(title: str, xlabel: str, ylabel: str,
                 series: Sequence[tuple[str, Sequence[float], Sequence[float | None]]],
-                *, steps: bool = False, width: float = 7.0) -> Figure:
+                *, steps: bool = False, width: float = 7.0,
+                xrange: tuple[float, float] | None = None) -> Figure:
     """One axes of labelled lines (``(label, xs, ys)``, None: no point); ``steps`` draws a
-    staircase (values per step) with integer x ticks."""
+    staircase (values per step); x ticks are whole numbers, over ``xrange`` if given."""
     from matplotlib.ticker import MaxNLocator
 
     fig = _figure(width, 3.6)
@@ -135,6 +136,8 @@ def line_figure(title: str, xlabel: str, ylabel: str,
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    if xrange is not None:
+        ax.set_xlim(*xrange)
     ax.grid(True, alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="best", fontsize="small")
