@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from vgp.cli.argtypes import non_negative_float, positive_int
+from vgp.cli.progress import add_quiet
 from vgp.cli.replan_options import POLICY_CHOICES, add_common
 from vgp.errors import InputError
 
@@ -56,16 +57,21 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             raise InputError(f"the simulated world is not available ({e}); use --symbolic"
                              ) from None
 
-    def progress(text: str) -> None:
-        sys.stderr.write(text + "\n")
-        sys.stderr.flush()
+    from vgp.cli.progress import Bar
 
-    with tempfile.TemporaryDirectory(prefix="vgp-exp-") as tmp:
-        from vgp.replan.planbase import PlanBase
+    runs = cfg.episodes * len(cfg.domains) * len(cfg.policies)
+    with Bar(args, runs, "episodes") as bar:
 
-        path = Path(args.db) if args.db else Path(tmp) / "plans.sqlite"
-        with PlanBase(path) as base:
-            result = run_experiment(cfg, base, factory, progress)
+        def progress(text: str) -> None:
+            bar.log(text)
+            bar.advance()
+
+        with tempfile.TemporaryDirectory(prefix="vgp-exp-") as tmp:
+            from vgp.replan.planbase import PlanBase
+
+            path = Path(args.db) if args.db else Path(tmp) / "plans.sqlite"
+            with PlanBase(path) as base:
+                result = run_experiment(cfg, base, factory, progress)
     table = result.to_json()
     written = []
     if args.plot:
@@ -147,4 +153,5 @@ def add_parser(sub: Any) -> None:
                    "policies: the budget standing for S seconds, untimed (default 1; 0: none)")
     add_common(x, "plan base file (default: a temporary one, so each experiment starts afresh)",
                events=0.1)
+    add_quiet(x, "the line per episode and policy")
     x.set_defaults(func=cmd_experiment)

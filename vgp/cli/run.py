@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from vgp.cli.argtypes import non_negative_float
+from vgp.cli.progress import add_quiet
 from vgp.cli.replan_options import POLICY_CHOICES, add_common, open_base
 from vgp.errors import InputError
 
@@ -63,8 +64,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             out.write(mapping + "\n")
 
         def monitor(line: StepLine) -> None:
-            out.write(line.text() + "\n")
-            out.flush()
+            if not args.quiet:
+                out.write(line.text() + "\n")
+                out.flush()
 
         try:
             report = run_episode(adapter, world, replanner, monitor=monitor)
@@ -86,7 +88,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         page = write_run_report(args.report, adapter, report, data, args.video,
                                 f"vgp run {Path(args.scenario).name} (policy {args.policy}, "
-                                f"seed {args.seed})")
+                                f"seed {args.seed})",
+                                "cell to cell" if args.symbolic else "tool path, lifts included")
         data["report"] = str(page)
     if args.json:
         print(json.dumps(data))
@@ -131,4 +134,5 @@ def add_parser(sub: Any) -> None:
                    "for the budget standing for S seconds (the same plan on any machine) and "
                    "file it in the plan base (default 0: no)")
     add_common(r, "plan base file (default: plans.sqlite in the user's data directory)")
+    add_quiet(r, "the monitoring line per step")
     r.set_defaults(func=cmd_run)

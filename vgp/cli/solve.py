@@ -10,15 +10,19 @@ from typing import Any
 
 from vgp.cli.argtypes import positive_float, positive_int
 from vgp.cli.common import EXIT_NO_PLAN, EXIT_OK, write
+from vgp.cli.progress import CostLines, add_quiet, on_terminal
 from vgp.planning.options import PLANNERS, STRATEGIES, PlanOptions
 
 
-def options_from(args: argparse.Namespace) -> PlanOptions:
-    """The planning options a command's arguments ask for."""
+def options_from(args: argparse.Namespace, started: float | None = None) -> PlanOptions:
+    """The planning options a command's arguments ask for (with ``started``: an anytime run
+    on a terminal prints a line per better plan)."""
     rules: Any = None if args.no_rules else (Path(args.rules) if args.rules else "default")
+    on_better = CostLines(started) if started is not None and on_terminal(args) else None
     return PlanOptions(planner=args.planner, strategy=args.strategy, rules=rules,
                        time_limit=args.time_limit, anytime=args.anytime,
-                       anytime_budget=args.anytime_budget, trace=args.trace)
+                       anytime_budget=args.anytime_budget, trace=args.trace,
+                       on_better=on_better)
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
@@ -28,7 +32,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from vgp.planning.plan import check_fits
 
     started = start_clock()  # the limit and time_s: all but start-up
-    problem, options = load(args.inputs, args.time_limit), options_from(args)
+    problem, options = load(args.inputs, args.time_limit), options_from(args, started)
     check_fits(problem, options, started)
     out = plan(problem, options, started=started)
     if args.trace and out.trace is not None:
@@ -37,6 +41,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
         sys.stderr.write(format_trace(out.trace, only_fired=False) + "\n")
     if args.json:
         print(json.dumps(out.to_json()))
+    elif args.quiet:
+        pass
     elif out.solved:
         rules = f", rules {out.extra['rules']}" if "rules" in out.extra else ""
         sys.stderr.write(f"; {out.planner}: {len(out.plan)} steps, valid, {out.time_s:.3f} s, "
@@ -99,5 +105,6 @@ def add_parser(sub: Any) -> None:
     s.add_argument("--json", action="store_true",
                    help="print one JSON object (time_s: the whole command's seconds after "
                    "start-up, loading and validation included)")
+    add_quiet(s, "the summary line (planner, steps, time, rule file)")
     s.set_defaults(func=cmd_solve)
 

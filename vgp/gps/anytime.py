@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import heapq
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from vgp.gps.ground import GroundTask
@@ -149,8 +150,17 @@ def improve(
     gt: GroundTask, steps: list[int], deadline: float, weights: tuple[float, ...] = WEIGHTS,
     budget: int | None = None, seed: int = 0, patience: int = 300,
     policy: Policy | None = None, probe_patience: int = 30, descent_share: float = 0.8,
+    on_better: Callable[[float], None] | None = None,
 ) -> Improvement:
-    """A plan no costlier than ``steps``, found by the deadline (see the module docstring)."""
+    """A plan no costlier than ``steps``, found by the deadline (see the module docstring);
+    ``on_better`` is told each cheaper cost found between phases (progress, nothing else)."""
+    told: list[float] = [plan_cost(gt, steps)]
+
+    def tell(cost: float) -> None:
+        if on_better is not None and cost < told[-1]:
+            told.append(cost)
+            on_better(cost)
+
     stats = SearchStats()
     rp = Repairer(gt)
     # Phase 0: unpolished probes, within ``descent_share`` of the time left; under a budget
@@ -169,6 +179,7 @@ def improve(
                                       nb=wide, repairer=rp, stats=stats)
     best = Improvement(found, plan_cost(gt, found), 0, 0, local=stats, probes=n_probes,
                        probes_kept=n_kept)
+    tell(best.cost)
 
     def spent() -> bool:
         return (budget is not None and stats.evaluations >= budget) or (
@@ -195,6 +206,7 @@ def improve(
             cost = plan_cost(gt, polished)
             if cost < best.cost:
                 best.steps, best.cost = polished, cost
+                tell(cost)
                 best.probes_kept += 1
                 improved = True
                 break
@@ -211,6 +223,7 @@ def improve(
         if got is not None:
             best.steps = got
             best.cost = plan_cost(gt, got)
+            tell(best.cost)
         if w == 1.0:
             best.optimal_under_h = True
     return best

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
 from vgp.gps.anytime import improve as anytime_improve
@@ -54,12 +55,14 @@ def plan(
 
 
 def improve_plan(gt: GroundTask, res: SearchResult, deadline: float, budget: int | None = None,
-                 seed: int = 0, policy: Policy | None = None) -> SearchResult:
+                 seed: int = 0, policy: Policy | None = None,
+                 on_better: Callable[[float], None] | None = None) -> SearchResult:
     """``res``'s plan improved in place until ``deadline`` or ``budget`` rewrites
     (:mod:`vgp.gps.anytime`: descents departing from the policy's 2nd/3rd goal, operator or
     bindings choice, iterated local search on the plan, goal probes, then restarting weighted
     A*); ``seed`` seeds its perturbations. Never above the plan it starts from."""
-    better = anytime_improve(gt, res.steps, deadline, budget=budget, seed=seed, policy=policy)
+    better = anytime_improve(gt, res.steps, deadline, budget=budget, seed=seed, policy=policy,
+                             on_better=on_better)
     if better.steps != res.steps:
         # A fresh plan can have detours of its own; shortcutting it is cheap.
         steps = shortcut(gt, better.steps, deadline)

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
@@ -37,6 +38,8 @@ class PlanOptions:
     seed: int = 0
     validate: bool = True
     trace: bool = False
+    # Told each better cost an anytime run finds on the ground engine (progress lines).
+    on_better: Callable[[float], None] | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:

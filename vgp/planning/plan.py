@@ -230,8 +230,10 @@ def _improve(problem: Problem, found: _Found, rules: RuleSet | None,
     else:
         assert found.result is not None
         res = replace(found.result, decisions=dict(found.result.decisions))
+        if options.on_better is not None and res.cost is not None:
+            options.on_better(res.cost)  # the first plan's, before any improvement
         improve_plan(found.grounded, res, deadline, options.anytime_budget, options.seed,
-                     policy)
+                     policy, on_better=options.on_better)
         first.plan, first.cost, first.extra["decisions"] = res.plan, res.cost, res.decisions
         found = _Found(first, found.grounded, res)
     first.extra["improve_wall_s"] = round(time.monotonic() - t0, 4)
