@@ -92,3 +92,17 @@ def test_run_quiet_drops_the_monitor_lines(tmp_path: object,
     assert main([*run, "--quiet"]) == 0
     out = capsys.readouterr()
     assert out.err == "" and out.out.startswith("success")
+
+
+def test_vision_train_bar_on_a_terminal_only(tmp_path: object, monkeypatch: pytest.MonkeyPatch,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["vision", "train", "--per-class", "15", "--test-boards", "1", "-o",
+            f"{tmp_path}/m.npz"]
+    assert main(argv) == 0
+    assert capsys.readouterr().err == ""  # piped: nothing
+    tty = terminal(monkeypatch)
+    assert main(argv) == 0
+    err = tty.take()
+    assert "epoch 60, loss" in err and "\x1b[" in err
+    assert main([*argv, "--quiet"]) == 0
+    assert tty.take() == ""

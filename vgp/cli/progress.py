@@ -10,9 +10,10 @@ from types import TracebackType
 from typing import Any
 
 
-def add_quiet(p: argparse.ArgumentParser, what: str) -> None:
+def add_quiet(p: argparse.ArgumentParser, what: str | None = None) -> None:
     p.add_argument("-q", "--quiet", action="store_true",
-                   help=f"no progress on stderr: neither the bar nor {what}")
+                   help=f"no progress on stderr: neither the bar nor {what}" if what else
+                   "no progress bar on stderr")
 
 
 def on_terminal(args: argparse.Namespace) -> bool:

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from vgp.cli.argtypes import seed
+from vgp.cli.progress import add_quiet
 
 # Where the shipped model lives (the same path as vgp.vision.cells.DEFAULT_MODEL, which this
 # light module may not import).
@@ -26,6 +27,7 @@ def add_train_arguments(parser: argparse.ArgumentParser) -> None:
                         help="training cells per letter (default: 1200)")
     parser.add_argument("--test-boards", type=int, default=60,
                         help="held-out 8x8 boards for the report (default: 60)")
+    add_quiet(parser)
 
 
 def run_train(args: argparse.Namespace) -> int:
@@ -41,8 +43,13 @@ def run_train(args: argparse.Namespace) -> int:
         out.parent.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise InputError(f"cannot create the model's folder: {e.strerror}", out) from None
-    report = train(seed=args.seed, n_per_class=args.per_class, out=out,
-                   test_boards=args.test_boards)
+    from vgp.cli.progress import Bar
+    from vgp.vision.mlp import FitConfig
+
+    with Bar(args, FitConfig().epochs, "training epochs") as bar:
+        report = train(seed=args.seed, n_per_class=args.per_class, out=out,
+                       test_boards=args.test_boards,
+                       on_epoch=lambda n, loss: bar.advance(f"epoch {n}, loss {loss:.3f}"))
     print(report.summary())
     print(f"model: {out}")
     return 0

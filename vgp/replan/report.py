@@ -236,8 +236,8 @@ def _board_figure(sc: Any, state: State | None, caption: str) -> Figure:
                             fontsize=14, weight="bold")
         if isinstance(state, MixedState):
             ax.add_patch(_rect(state.arm[1], state.arm[0], "none", "tab:red", 2.5))
-        ax.text(0, rows + 0.35, "c-R-C: row R from the top, column C from the left"
-                + ("; red: the arm" if isinstance(state, MixedState) else ""),
+        ax.text(0, rows + 0.3, "cell c-R-C: row R from the top, column C"
+                + ("\nred frame: the arm" if isinstance(state, MixedState) else ""),
                 fontsize=7, va="top")
         return fig
     if isinstance(sc, PortScenario):

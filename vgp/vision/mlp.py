@@ -8,7 +8,7 @@ weights. Given the seed, training is deterministic (one process, one BLAS config
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -111,8 +111,10 @@ def loss_and_grads(net: MLP, z: Array, onehot: Array, weight_decay: float
 
 
 def fit(net: MLP, x: NDArray[np.floating], y: NDArray[np.int64], rng: np.random.Generator,
-        cfg: FitConfig | None = None) -> list[float]:
-    """Train ``net`` in place by backpropagation; returns the mean loss of each epoch."""
+        cfg: FitConfig | None = None, on_epoch: Callable[[int, float], None] | None = None
+        ) -> list[float]:
+    """Train ``net`` in place by backpropagation; returns the mean loss of each epoch
+    (``on_epoch`` is told each epoch's number and loss: progress only)."""
     cfg = cfg or FitConfig()
     net._check(x)
     if len(x) != len(y) or len(x) == 0:
@@ -143,6 +145,8 @@ def fit(net: MLP, x: NDArray[np.floating], y: NDArray[np.int64], rng: np.random.
                 vh = v[k] / (1 - cfg.beta2**t)
                 prm -= lr * mh / (np.sqrt(vh) + 1e-8)
         losses.append(acc / n)
+        if on_epoch is not None:
+            on_epoch(len(losses), losses[-1])
     return losses
 
 

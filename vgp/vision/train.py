@@ -10,7 +10,7 @@ geometry, rejection), not only the network.
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -196,8 +196,10 @@ def _boards_for(n_per_class: int, mix: BoardMix) -> int:
 
 def train(seed: int = 0, n_per_class: int = 1200, out: Path = DEFAULT_MODEL, hidden: int = 64,
           fit_config: FitConfig | None = None, test_boards: int = 60,
-          symbols: Sequence[str] = UNKNOWN_SYMBOLS) -> TrainReport:
-    """Generate, train, save to ``out`` and evaluate on boards from an independent stream."""
+          symbols: Sequence[str] = UNKNOWN_SYMBOLS,
+          on_epoch: Callable[[int, float], None] | None = None) -> TrainReport:
+    """Generate, train, save to ``out`` and evaluate on boards from an independent stream
+    (``on_epoch``: progress, see :func:`vgp.vision.mlp.fit`)."""
     if n_per_class < 1:
         raise VisionError(f"n_per_class must be positive, got {n_per_class}")
     t0 = time.perf_counter()
@@ -208,7 +210,7 @@ def train(seed: int = 0, n_per_class: int = 1200, out: Path = DEFAULT_MODEL, hid
     x, y = _balanced(data, n_per_class, rng)
     net = init_mlp(x.x, CLASSES, hidden, rng)
     with single_thread_blas():
-        losses = fit(net, x.x, y, rng, cfg)
+        losses = fit(net, x.x, y, rng, cfg, on_epoch)
     net.meta.update({"feature_version": FEATURE_VERSION, "seed": seed,
                      "n_per_class": n_per_class, "hidden": hidden, "epochs": cfg.epochs})
     train_acc = float((net.predict(x.x)[0] == y).mean())
