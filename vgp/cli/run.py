@@ -12,11 +12,13 @@ from pathlib import Path
 from typing import Any
 
 from vgp.cli.argtypes import non_negative_float
+from vgp.cli.progress import add_quiet
 from vgp.cli.replan_options import POLICY_CHOICES, add_common, open_base
 from vgp.errors import InputError
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from vgp.cli.labels import label_mapping
     from vgp.planning import load_scenario
     from vgp.planning.budget import check_file, start_clock
     from vgp.replan.disturb import Schedule, load_events
@@ -33,6 +35,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.time_limit is not None and args.improve >= args.time_limit:
         raise InputError(f"--improve {args.improve:g} does not fit in --time-limit "
                          f"{args.time_limit:g}")
+    if args.report:
+        from vgp.replan.report import make_folder
+
+        make_folder(args.report)  # before the run, not after
+        if not args.video and not args.symbolic:  # the page shows the video
+            args.video = str(Path(args.report) / "run.mp4")
     scenario = load_scenario(args.scenario)
     events = load_events(args.scenario, scenario)
     adapter = adapter_for(scenario)
@@ -60,10 +68,13 @@ def cmd_run(args: argparse.Namespace) -> int:
                               decision_budget_s=args.decision_budget or None,
                               time_weight=weight, episode=episode, seed=args.seed)
         out = sys.stderr
+        if args.video and (mapping := label_mapping(adapter.scenario)):
+            out.write(mapping + "\n")
 
         def monitor(line: StepLine) -> None:
-            out.write(line.text() + "\n")
-            out.flush()
+            if not args.quiet:
+                out.write(line.text() + "\n")
+                out.flush()
 
         try:
             report = run_episode(adapter, world, replanner, monitor=monitor, deadline=deadline)
@@ -77,6 +88,17 @@ def cmd_run(args: argparse.Namespace) -> int:
         data = report.to_json()
         data.update(policy=args.policy, threshold=round(learner.thr, 4),
                     total_cost=round(report.total_cost(weight), 1), db=str(base.path))
+        if args.video:
+            data.update(video=args.video, video_frames=world.video_frames,
+                        video_s=round(world.video_frames / world.options.fps, 1))
+    if args.report:
+        from vgp.replan.report import write_run_report
+
+        page = write_run_report(args.report, adapter, report, data, args.video,
+                                f"vgp run {Path(args.scenario).name} (policy {args.policy}, "
+                                f"seed {args.seed})",
+                                "cell to cell" if args.symbolic else "tool path, lifts included")
+        data["report"] = str(page)
     if args.json:
         print(json.dumps(data))
     else:
@@ -88,6 +110,11 @@ def cmd_run(args: argparse.Namespace) -> int:
               f"planning {report.planning_time_s:.3f} s"
               f", replans: {replans}; plan stability {report.plan_stability:.2f}; "
               f"thr {learner.thr:.2f}")
+        print(f"plan base: {data['db']}")
+        if args.video:
+            print(f"video: {args.video} ({data['video_frames']} frames, {data['video_s']} s)")
+        if args.report:
+            print(f"report: {data['report']}")
     return 0 if report.success else 1
 
 
@@ -97,8 +124,15 @@ def add_parser(sub: Any) -> None:
         description="Plan, execute step by step, observe after every step and replan on a "
         "discrepancy, choosing plan base, repair or replan; learned values persist in the "
         "plan base. In MuJoCo with vision unless --symbolic.")
-    r.add_argument("scenario", metavar="SCENARIO.yaml")
-    r.add_argument("--video", metavar="OUT.mp4", help="record the simulation")
+    r.add_argument("scenario", metavar="SCENARIO.yaml",
+                   help="a mixed_pieces or port scenario; its events: are the scheduled "
+                   "disturbances")
+    r.add_argument("--video", metavar="OUT.mp4",
+                   help="record the simulation: both cameras and what vision read, H.264 "
+                   "(default: none)")
+    r.add_argument("--report", metavar="DIR",
+                   help="write a run report into DIR: index.html with the video, boards, a "
+                   "step timeline, plots and the JSON (default: none)")
     r.add_argument("--symbolic", action="store_true",
                    help="no physics or vision: steps and disturbances act on the symbolic state")
     r.add_argument("--policy", choices=POLICY_CHOICES, default="learned",
@@ -108,4 +142,5 @@ def add_parser(sub: Any) -> None:
                    "for the budget standing for S seconds (the same plan on any machine) and "
                    "file it in the plan base (default 0: no)")
     add_common(r, "plan base file (default: plans.sqlite in the user's data directory)")
+    add_quiet(r, "the monitoring line per step")
     r.set_defaults(func=cmd_run)

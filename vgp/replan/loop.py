@@ -31,7 +31,7 @@ from vgp.replan.world import State, World
 class StepLine:
     """One step of the monitoring output."""
 
-    step: int
+    step: int  # counted from 1, as the video, the events ("before step N") and the report
     action: str
     events: list[str]
     ok: bool
@@ -43,6 +43,7 @@ class StepLine:
     decision_wall_s: float = 0.0  # measured; not in the text, which a seed must reproduce
     message: str = ""
     remaining: int = 0  # steps the plan has left after this one (after a decision: the new)
+    choice: Decision | None = field(default=None, repr=False)  # the decision, for reports
 
     def text(self) -> str:
         head = (f"step {self.step:3d} [{self.remaining:3d} left] {self.action:<28s} "
@@ -77,6 +78,7 @@ class EpisodeReport:
     reason: str = ""
     wall_s: float = 0.0
     planning_wall_s: float = 0.0  # every planner call of the episode on the clock
+    final_state: State | None = field(default=None, repr=False)  # as last observed
 
     def total_cost(self, weight: float) -> float:
         return total_cost(self.travel_mm, self.planning_time_s, weight)
@@ -138,7 +140,7 @@ def run_episode(
             sum(d.decision_wall_s for d in decisions),
             dict(replans), matches, orig, done, changes,
             1.0 - changes / longest, initial_mm, lines, decisions, reason,
-            time.monotonic() - start_wall, replanner.planning_wall_s - planned_wall)
+            time.monotonic() - start_wall, replanner.planning_wall_s - planned_wall, final)
 
     if not first.solved:
         return report(False, f"no initial plan: {first.message or first.status}", 0.0, [], [],
@@ -191,12 +193,13 @@ def run_episode(
         i += 1
         step += 1
         dm = adapter.dm(expected, observed)
-        line = StepLine(step - 1, str(action), events, rep.ok, rep.travel_mm, dm,
+        line = StepLine(step, str(action), events, rep.ok, rep.travel_mm, dm,
                         message=rep.message, remaining=len(plan) - i)
         if dm > 0:
             d = replanner.decide(observed, expected, plan[i:], dm, step)
             planning += d.spent_s
             line.why, line.decision_wall_s, line.planning_s = d.why, d.decision_wall_s, d.spent_s
+            line.choice = d
             if not d.ok:
                 lines.append(line)
                 if monitor:
