@@ -62,6 +62,8 @@ class DetectConfig:
     edge_offset_px: float = 0.9  # outward: contour pixel centres to the edge, blur [px]
     min_area: float = 0.12  # board pixels / nominal board area below: not found
     max_reprojection_px: float = 3.0
+    surround: float = 0.12  # beyond the nominal board grown by this [its longer side]: table
+    cast_levels: float = 12.0  # surround's median max - min channel above: white-balance it
 
 
 @dataclass(frozen=True)
@@ -101,6 +103,35 @@ def board_mask(rgb: UInt8Array, cfg: DetectConfig | None = None) -> UInt8Array:
     lo = np.array([cfg.hue[0], cfg.min_saturation, cfg.min_value], np.uint8)
     hi = np.array([cfg.hue[1], 255, 255], np.uint8)
     return np.asarray(cv2.inRange(hsv, lo, hi), np.uint8)
+
+
+def surround_balanced(rgb: UInt8Array, prior_px: FloatArray | None,
+                      cfg: DetectConfig | None = None) -> UInt8Array:
+    """``rgb`` white-balanced on what lies well outside the board (grey-world on the
+    surround), when that surround looks coloured; else ``rgb`` itself.
+
+    A colour cast (warm light) turns a grey table beige, and the board's warm-hue mask would
+    take it. Whatever the table's own colour, the cast is what the surround's mean departs
+    from neutral by: removing it leaves the board the one warm surface. A surround that is
+    neutral already (the usual case) costs one subsampled median.
+    """
+    cfg = cfg or DetectConfig()
+    if prior_px is None:
+        return rgb
+    side = max(float(np.linalg.norm(prior_px[(k + 1) % 4] - prior_px[k])) for k in range(4))
+    quad = _grow_quad(prior_px, cfg.surround * side)
+    step = 8
+    small = np.ascontiguousarray(rgb[::step, ::step])
+    out = np.full(small.shape[:2], 255, np.uint8)
+    cv2.fillConvexPoly(out, np.round(quad / step).astype(np.int32), 0)
+    px = small[out > 0].astype(np.float64)
+    if len(px) < 50:
+        return rgb
+    mean = np.median(px, axis=0)
+    if float(mean.max() - mean.min()) < cfg.cast_levels or float(mean.min()) < 8:
+        return rgb
+    gains = np.clip(mean.mean() / mean, 0.5, 2.0)
+    return np.asarray(cv2.transform(rgb, np.diag(gains).astype(np.float32)), np.uint8)
 
 
 def _grow_quad(quad: FloatArray, margin_px: float) -> FloatArray:
@@ -395,7 +426,7 @@ def find_board(rgb: UInt8Array, geom: GridGeometry, intr: Intrinsics,
         raise VisionError(f"image is {rgb.shape[1]}x{rgb.shape[0]}, intrinsics are for "
                           f"{intr.width}x{intr.height}")
     prior_px = prior.project(geom.corners(), intr) if prior is not None else None
-    mask = _window(board_mask(rgb, cfg), prior_px, cfg.window)
+    mask = _window(board_mask(surround_balanced(rgb, prior_px, cfg), cfg), prior_px, cfg.window)
     area = float(np.count_nonzero(mask))
     expected = (float(cv2.contourArea(prior_px.astype(np.float32))) if prior_px is not None
                 else float(mask.size))

@@ -34,6 +34,7 @@ from numpy.typing import NDArray
 from vgp.model.mixed_pieces import Cell, Grid, MixedPiecesScenario
 from vgp.model.port import PortScenario, Size
 from vgp.vision import VisionError
+from vgp.vision.blocks import BlockConfig, BlockPose, read_blocks
 from vgp.vision.board import (
     BoardFit,
     BoardNotFound,
@@ -77,6 +78,10 @@ class CellObservation:
     confidence: float  # of the whole reading (occupancy, colour, letter)
     seen: bool = True  # False: (partly) outside the image
     flagged: bool = False  # confidence below the recogniser's acceptance
+    # The block found in the cell (depth frames): its centre's offset from the cell centre
+    # [mm, right and down in the top view] and its yaw [deg, counter-clockwise, -45..45].
+    offset_mm: tuple[float, float] | None = None
+    yaw_deg: float | None = None
 
     @property
     def token(self) -> str:
@@ -127,7 +132,8 @@ class Observation:
             "cells": [
                 {"cell": f"c-{c.row}-{c.col}", "token": c.token, "occupied": c.occupied,
                  "colour": c.colour, "letter": c.letter, "candidate": c.candidate,
-                 "confidence": round(c.confidence, 4), "seen": c.seen, "flagged": c.flagged}
+                 "confidence": round(c.confidence, 4), "seen": c.seen, "flagged": c.flagged,
+                 "offset_mm": list(c.offset_mm) if c.offset_mm else None, "yaw_deg": c.yaw_deg}
                 for row in self.cells for c in row],
             "board_corners_px": np.round(self.fit.corners_px, 2).tolist(),
             "board_from_image": self.fit.from_image,
@@ -155,8 +161,12 @@ def cells_in_view(fit: BoardFit, height_m: float, margin_px: float = 1.0) -> NDA
 BOARD_FILL = (185, 135, 85)
 
 
+#: Share of the block height above which a pixel shows a block's top face.
+TOP_SHARE = 0.75
+
+
 def top_faces_only(board: NDArray[np.uint8], heights_m: NDArray[np.float32], top_m: float,
-                   share: float = 0.75) -> NDArray[np.uint8]:
+                   share: float = TOP_SHARE) -> NDArray[np.uint8]:
     """Paint the board colour over every pixel not at block-top height (``share`` of it).
 
     Depth tells top faces from everything else the colour image shows around them: block
@@ -170,32 +180,58 @@ def top_faces_only(board: NDArray[np.uint8], heights_m: NDArray[np.float32], top
     return out
 
 
-#: Grey level of the board (75th percentile of its pixels, so grid lines do not count) in a
-#: nominally lit render of the ``vgp.exec`` board texture; what ``light_normalised`` restores.
-BOARD_GREY = 173.0
+#: Colour of the board (75th percentile per channel of its pixels, so grid lines do not
+#: count) in a nominally lit render of the ``vgp.exec`` board texture; what
+#: ``light_normalised`` restores.
+BOARD_RGB_SEEN = (196.0, 170.0, 128.0)
+BOARD_GREY = 173.0  # its grey level
 
 
-def light_gain(rgb: NDArray[np.uint8], fit: BoardFit) -> float:
-    """The gain that brings the board's own pixels (``fit.mask``) to their nominal grey
-    level ``BOARD_GREY`` (1.0 when too few are seen), clipped to 0.6..1.8."""
+def light_gain(rgb: NDArray[np.uint8], fit: BoardFit, per_channel: bool = True
+               ) -> NDArray[np.float64]:
+    """Per-channel gains that bring the board's own pixels (``fit.mask``) to their nominal
+    colour ``BOARD_RGB_SEEN`` (ones when too few are seen), clipped to 0.3..3.5; with
+    ``per_channel`` False one gain for all, from the grey level (the port's mask is floor
+    and deck, of other colours than the board).
+
+    The board is the colour reference in view: a dim light, a bright one and a colour cast
+    are all undone by it, so block faces come back neutral black and white.
+    """
+    ones = np.ones(3)
     if fit.mask is None:
-        return 1.0
+        return ones
     sel = fit.mask[::4, ::4] > 0
     if sel.sum() < 50:
-        return 1.0
-    grey = cv2.cvtColor(np.ascontiguousarray(rgb[::4, ::4]), cv2.COLOR_RGB2GRAY)[sel]
-    return float(np.clip(BOARD_GREY / max(1.0, float(np.percentile(grey, 75))), 0.6, 1.8))
+        return ones
+    small = np.ascontiguousarray(rgb[::4, ::4])
+    if not per_channel:
+        grey = cv2.cvtColor(small, cv2.COLOR_RGB2GRAY)[sel]
+        g = BOARD_GREY / max(1.0, float(np.percentile(grey, 75)))
+        return np.full(3, float(np.clip(g, 0.6, 1.8)))
+    seen = np.maximum(1.0, np.percentile(small[sel], 75, axis=0))
+    return np.asarray(np.clip(np.array(BOARD_RGB_SEEN) / seen, 0.3, 3.5), np.float64)
 
 
 def light_normalised(board: NDArray[np.uint8], rgb: NDArray[np.uint8], fit: BoardFit,
-                     gain: float | None = None) -> NDArray[np.uint8]:
-    """``board`` scaled so the board's own pixels have their nominal grey level: block faces
-    are lit like the board, so a dim or bright light does not push white faces below the
-    recogniser's ``bright`` threshold (or black ones above ``dark``)."""
+                     gain: NDArray[np.float64] | None = None) -> NDArray[np.uint8]:
+    """``board`` scaled per channel so the board's own pixels have their nominal colour:
+    block faces are lit like the board, so a dim or bright light or a cast does not push
+    white faces below the recogniser's ``bright`` threshold (or black ones above ``dark``,
+    or either past its ``chroma``)."""
     g = light_gain(rgb, fit) if gain is None else gain
-    if abs(g - 1) < 0.02:
+    if float(np.abs(g - 1).max()) < 0.02:
         return board
-    return np.asarray(cv2.convertScaleAbs(board, alpha=g), np.uint8)
+    return np.asarray(cv2.transform(board, np.diag(g).astype(np.float32)), np.uint8)
+
+
+def _pose_fields(pose: BlockPose | None, cell_m: float
+                 ) -> tuple[tuple[float, float] | None, float | None]:
+    """A found block's offset from its cell centre [mm, right and down in the top view] and
+    its yaw [deg], as a :class:`CellObservation` stores them."""
+    if pose is None:
+        return None, None
+    return ((round(1000 * cell_m * pose.offset[0], 1), round(1000 * cell_m * pose.offset[1], 1)),
+            round(pose.yaw_deg, 1))
 
 
 def read_board(frame: Frame, layout: BoardLayout, recogniser: LetterRecogniser | None = None
@@ -211,9 +247,19 @@ def read_board(frame: Frame, layout: BoardLayout, recogniser: LetterRecogniser |
         plane = fit_depth_plane(frame.depth, fit)
         fit = refine_with_plane(fit, plane)  # the tilt and height from depth
     board = light_normalised(np.asarray(rectify(frame.rgb, fit, top), np.uint8), frame.rgb, fit)
+    poses: dict[Cell, BlockPose] = {}
     if frame.depth is not None and plane is not None:
-        board = top_faces_only(board, rectified_heights(frame.depth, fit, plane, top), top)
-    readings = rec.read_board(board, layout.rows, layout.cols)
+        heights = rectified_heights(frame.depth, fit, plane, top)
+        board = top_faces_only(board, heights, top)
+        # Depth gives each block's top face: read blocks where they are, turned upright.
+        found, blocks = read_blocks(rec, board, heights > TOP_SHARE * top, layout.rows,
+                                    layout.cols, BOARD_FILL,
+                                    BlockConfig(face_side=layout.block_size_m /
+                                                layout.cell_size_m))
+        readings = found
+        poses = {(b.row, b.col): b for b in blocks}
+    else:
+        readings = rec.read_board(board, layout.rows, layout.cols)
     seen = cells_in_view(fit, top)
     accept = rec.config.accept
     cells = tuple(
@@ -221,7 +267,8 @@ def read_board(frame: Frame, layout: BoardLayout, recogniser: LetterRecogniser |
             CellObservation(
                 r.row, r.col, r.occupied, r.colour.value if r.colour else None, r.letter,
                 r.candidate, r.confidence if seen[r.row, r.col] else 0.0,
-                bool(seen[r.row, r.col]), r.confidence < accept or not seen[r.row, r.col])
+                bool(seen[r.row, r.col]), r.confidence < accept or not seen[r.row, r.col],
+                *_pose_fields(poses.get((r.row, r.col)), layout.cell_size_m))
             for r in row)
         for row in readings)
     return Observation(cells, fit, time.perf_counter() - t0, top, frame, board)
@@ -475,7 +522,7 @@ def read_port(frame: Frame, scenario: PortScenario, layout: PortLayout,
                 c += 1
     # One crop per top face: small containers by their cell, large ones centred on the two;
     # only the top face kept (depth) and lit as the board (as the mixed pieces' cells).
-    gain = light_gain(frame.rgb, fit)
+    gain = light_gain(frame.rgb, fit, per_channel=False)
     crops: list[NDArray[np.uint8]] = []
     owners: list[tuple[int, int]] = []
     for r in range(rows):

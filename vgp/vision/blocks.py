@@ -1,0 +1,219 @@
+"""Blocks found, not cells assumed: each block's top face located in the rectified board, its
+pose read, its patch turned upright and centred, and the block assigned to a cell by its centre.
+
+The cell-grid reading cuts a fixed 50 px square per cell: a block turned by 30 degrees or
+pushed a third of a cell off its centre shows its letter tilted or half in the neighbour's
+square, and the letter network (trained upright and near-centred) misreads it. Here the top
+faces come from depth (what is at block-top height, :func:`vgp.vision.observe.top_faces_only`'s
+mask), each connected face is fitted with its minimum-area rectangle, and the 50 px patch the
+network sees is cut around the face's centre, rotated by its yaw, with everything but the face
+painted the board's colour. A square yaw is only known modulo 90 degrees: near +-45 both
+candidate turns are read and the more confident wins (disagreeing confident readings: ``?``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from vgp.vision.cells import CellReading, LetterRecogniser
+from vgp.vision.features import CELL_PX, grey_and_chroma
+from vgp.world.glyphs import Colour
+
+UInt8Array = NDArray[np.uint8]
+
+
+@dataclass(frozen=True)
+class BlockPose:
+    """One block's top face as found in the rectified board (cell units, top view)."""
+
+    row: int  # the cell its centre lies in
+    col: int
+    offset: tuple[float, float]  # centre minus the cell's centre [cell sides], right and down
+    yaw_deg: float  # turn from the grid in (-45, 45], counter-clockwise in the top view
+    side: float  # fitted face side [cell sides]
+
+
+@dataclass(frozen=True)
+class BlockConfig:
+    """Which mask components are one block's face, and when the yaw is ambiguous."""
+
+    face_side: float = 0.8  # expected face side [cell sides] (the layout's block / cell)
+    side_tolerance: float = 0.22  # accepted relative departure of the fitted sides
+    min_area: float = 0.15  # components smaller than this share of a face: specks
+    ambiguous_deg: float = 38.0  # |yaw| above this: read both candidate turns
+    empty_coverage: float = 0.15  # face share of a block-less cell's centre above: "?"
+    # A centre this far from its cell's along either axis [cell sides] is near the border of
+    # two cells: which one holds the block is not told (the cell reads unknown).
+    max_offset: float = 0.38
+
+
+def _rotation(cx: float, cy: float, yaw_deg: float, s: int) -> NDArray[np.float64]:
+    """Affine map of the board to an ``s`` square patch centred on (cx, cy), turned upright."""
+    m = cv2.getRotationMatrix2D((cx, cy), -yaw_deg, 1.0)
+    m[0, 2] += s / 2 - 0.5 - cx
+    m[1, 2] += s / 2 - 0.5 - cy
+    return np.asarray(m, np.float64)
+
+
+def find_blocks(top: NDArray[np.bool_], rows: int, cols: int,
+                cfg: BlockConfig | None = None) -> tuple[list[BlockPose], NDArray[np.bool_]]:
+    """Block faces in a rectified top-face mask (``rows*50 x cols*50``).
+
+    Returns the single-block faces and a (rows, cols) mask of cells a component covers that
+    is not one block (two faces touching, a face cut by the image): those cells cannot be told.
+    """
+    c = cfg or BlockConfig()
+    s = CELL_PX
+    mask = np.asarray(top, np.uint8)
+    # An opening removes the depth's edge pixels and splits faces that touch at a corner.
+    mask = np.asarray(cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)), np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=4)
+    face_px = (c.face_side * s) ** 2
+    poses: list[BlockPose] = []
+    unsure = np.zeros((rows, cols), np.bool_)
+    parts: list[tuple[NDArray[np.uint8], int, int, int, int, int]] = []
+    for k in range(1, n):
+        x0, y0, w, h, area = (int(v) for v in stats[k])
+        if area < c.min_area * face_px:
+            continue
+        sub = np.asarray(labels[y0: y0 + h, x0: x0 + w] == k, np.uint8)
+        many = round(area / face_px)
+        if many >= 2 and area > 1.5 * face_px:
+            parts.extend(_split(sub, many, x0, y0, w, h))
+        else:
+            parts.append((sub, x0, y0, w, h, area))
+    for sub, x0, y0, w, h, area in parts:
+        contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        pts = np.concatenate(contours).reshape(-1, 2).astype(np.float32)
+        (cx, cy), (rw, rh), angle = cv2.minAreaRect(pts)
+        cx, cy = cx + x0, cy + y0
+        lo, hi = (1 - c.side_tolerance) * c.face_side * s, (1 + c.side_tolerance) * c.face_side * s
+        fill = area / max(1.0, rw * rh)
+        if not (lo <= rw <= hi and lo <= rh <= hi and fill > 0.8):
+            r0, r1 = y0 // s, min(rows - 1, (y0 + h - 1) // s)
+            c0, c1 = x0 // s, min(cols - 1, (x0 + w - 1) // s)
+            unsure[r0: r1 + 1, c0: c1 + 1] = True
+            continue
+        # minAreaRect's angle is clockwise in image coordinates (y down): the top view's
+        # counter-clockwise yaw is its negative, folded into (-45, 45].
+        yaw = -((float(angle) + 45.0) % 90.0 - 45.0)
+        if yaw <= -45.0:
+            yaw += 90.0
+        r, col = int(cy // s), int(cx // s)
+        if not (0 <= r < rows and 0 <= col < cols):
+            continue
+        poses.append(BlockPose(r, col, ((cx + 0.5) / s - col - 0.5, (cy + 0.5) / s - r - 0.5),
+                               yaw, float(math.sqrt(rw * rh)) / s))
+    return poses, unsure
+
+
+def _split(sub: NDArray[np.uint8], many: int, x0: int, y0: int, w: int, h: int
+           ) -> list[tuple[NDArray[np.uint8], int, int, int, int, int]]:
+    """Touching faces (one component of about ``many`` faces' area) split into ``many`` by
+    k-means on their pixels: equal squares meet where the clusters do. Seeded, so repeatable;
+    a bad split fails the caller's side check and its cells read unknown."""
+    ys, xs = np.nonzero(sub)
+    pts = np.stack([xs, ys], axis=1).astype(np.float32)
+    cv2.setRNGSeed(0)
+    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 20, 0.5)
+    _, lab, _ = cv2.kmeans(pts, many, None, crit, 2, cv2.KMEANS_PP_CENTERS)
+    out = []
+    for k in range(many):
+        m = np.zeros((h, w), np.uint8)
+        sel = lab.ravel() == k
+        m[ys[sel], xs[sel]] = 1
+        out.append((m, x0, y0, w, h, int(sel.sum())))
+    return out
+
+
+def block_patches(board: UInt8Array, poses: list[BlockPose], yaws: list[float],
+                  fill: tuple[int, int, int], cfg: BlockConfig | None = None) -> UInt8Array:
+    """(B, 50, 50, 3) upright, centred patches of ``board`` (one per pose, turned by the
+    matching ``yaws``), everything outside the face's square painted ``fill``."""
+    c = cfg or BlockConfig()
+    s = CELL_PX
+    out = np.empty((len(poses), s, s, 3), np.uint8)
+    half = c.face_side * s / 2 + 1.5  # the face plus its anti-aliased edge
+    keep = np.zeros((s, s), np.uint8)
+    lo, hi = math.floor(s / 2 - half), math.ceil(s / 2 + half)
+    keep[max(0, lo): hi, max(0, lo): hi] = 1
+    for i, (p, yaw) in enumerate(zip(poses, yaws, strict=True)):
+        cx = (p.col + 0.5 + p.offset[0]) * s - 0.5
+        cy = (p.row + 0.5 + p.offset[1]) * s - 0.5
+        patch = cv2.warpAffine(board, _rotation(cx, cy, yaw, s), (s, s), flags=cv2.INTER_LINEAR,
+                               borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
+        out[i] = fill
+        cv2.copyTo(patch, keep, out[i])
+    return out
+
+
+def read_blocks(rec: LetterRecogniser, board: UInt8Array, top: NDArray[np.bool_], rows: int,
+                cols: int, fill: tuple[int, int, int], cfg: BlockConfig | None = None
+                ) -> tuple[list[list[CellReading]], list[BlockPose]]:
+    """Readings of every cell from the blocks found in ``board`` (rectified at block-top
+    height, 50 px per cell) and its top-face mask ``top``; and the blocks' poses.
+
+    A cell holds the block whose face centre lies in it; a cell with two centres, or covered
+    by a component that is not one face, is unknown (``occupied``, no letter, confidence 0);
+    a cell with no centre is empty unless faces cover its centre (then unknown too).
+    """
+    c = cfg or BlockConfig()
+    s = CELL_PX
+    poses, unsure = find_blocks(top, rows, cols, c)
+    count = np.zeros((rows, cols), np.int64)
+    far = np.zeros((rows, cols), np.bool_)
+    for p in poses:
+        count[p.row, p.col] += 1
+        far[p.row, p.col] |= max(abs(p.offset[0]), abs(p.offset[1])) > c.max_offset
+    single = [p for p in poses if count[p.row, p.col] == 1]
+    # Near +-45 degrees the face's square does not tell which way the letter is up.
+    jobs: list[tuple[int, float]] = []
+    for i, p in enumerate(single):
+        jobs.append((i, p.yaw_deg))
+        if abs(p.yaw_deg) > c.ambiguous_deg:
+            jobs.append((i, p.yaw_deg - math.copysign(90.0, p.yaw_deg)))
+    readings: dict[tuple[int, int], CellReading] = {}
+    if jobs:
+        patches = block_patches(board, [single[i] for i, _ in jobs], [y for _, y in jobs], fill,
+                                c)
+        grey, chroma = grey_and_chroma(np.ascontiguousarray(patches.reshape(-1, s, 3)))
+        r = rec.read_cells(grey.reshape(-1, s, s), chroma.reshape(-1, s, s))
+        best: dict[int, int] = {}
+        for j, (i, _) in enumerate(jobs):
+            if i not in best or r.confidence[j] > r.confidence[best[i]]:
+                best[i] = j
+        for i, j in best.items():
+            p = single[i]
+            others = [k for k, (ii, _) in enumerate(jobs) if ii == i and k != j]
+            disagree = any(r.accepted[k] and r.candidate[k] != r.candidate[j] for k in others)
+            occ = bool(r.occupied[j])
+            cand = rec.letters[int(r.candidate[j])] if occ else None
+            conf = 0.0 if disagree else float(r.confidence[j])
+            readings[(p.row, p.col)] = CellReading(
+                p.row, p.col, True,
+                (Colour.BLACK if r.black[j] else Colour.WHITE) if occ else None,
+                cand if occ and r.accepted[j] and not disagree else None, cand,
+                conf if occ else 0.0, float(r.state_confidence[j]))
+    # How much face each cell's central window shows (a block-less cell must show none).
+    q0, q1 = s // 4, s - s // 4
+    cover = np.asarray(top, np.float32).reshape(rows, s, cols, s)[:, q0:q1, :, q0:q1]
+    cover = cover.mean(axis=(1, 3))
+    out: list[list[CellReading]] = []
+    for i in range(rows):
+        row: list[CellReading] = []
+        for j in range(cols):
+            got = readings.get((i, j))
+            if got is not None and not unsure[i, j] and not far[i, j]:
+                row.append(got)
+            elif count[i, j] or unsure[i, j] or cover[i, j] > c.empty_coverage:
+                row.append(CellReading(i, j, True, None, None,
+                                       got.candidate if got else None, 0.0, 0.0))
+            else:
+                row.append(CellReading(i, j, False, None, None, None, 1.0, 1.0))
+        out.append(row)
+    return out, single
