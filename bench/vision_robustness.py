@@ -190,9 +190,7 @@ def pose_blocks(sim: Simulation, c: Condition, rng: np.random.Generator) -> int:
             fp = _footprint(x, y, yaw, half * 1.02) * scale
             if all(cv2.intersectConvexConvex(fp, q)[0] <= 0 for q in placed):
                 placed.append(fp)
-                adr = sim._body_qadr[b.name]
-                sim.data.qpos[adr: adr + 3] = (x, y, lay.block_rest_z())
-                sim.data.qpos[adr + 3: adr + 7] = (math.cos(yaw / 2), 0, 0, math.sin(yaw / 2))
+                sim.move_block(b.name, cell, (x - cx, y - cy), math.degrees(yaw))
                 break
         else:
             sim.remove_block(b.name)

@@ -232,11 +232,17 @@ class Simulation(ArmSimulation):
                 best = (d, b)
         return None if best is None else best[1]
 
-    def move_block(self, name: str, cell: Cell, offset_m: tuple[float, float] = (0.0, 0.0)) -> None:
-        """Exogenous: someone puts a block into ``cell`` (optionally off-centre)."""
+    def move_block(self, name: str, cell: Cell, offset_m: tuple[float, float] = (0.0, 0.0),
+                   yaw_deg: float = 0.0) -> None:
+        """Exogenous: someone puts a block into ``cell`` (optionally off-centre and turned
+        by ``yaw_deg`` about the vertical)."""
         self._check_not_held(name)
         x, y = self.layout.cell_xy(cell)
         self._set_block_pose(name, x + offset_m[0], y + offset_m[1])
+        if yaw_deg:
+            half = math.radians(yaw_deg) / 2
+            adr = self._body_qadr[name]
+            self.data.qpos[adr + 3 : adr + 7] = (math.cos(half), 0.0, 0.0, math.sin(half))
         mujoco.mj_forward(self.model, self.data)
 
     def swap_blocks(self, a: str, b: str) -> None:

@@ -14,7 +14,7 @@ candidate turns are read and the more confident wins (disagreeing confident read
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -25,6 +25,7 @@ from vgp.vision.features import CELL_PX, grey_and_chroma
 from vgp.world.glyphs import Colour
 
 UInt8Array = NDArray[np.uint8]
+FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,8 @@ class BlockConfig:
     # A centre this far from its cell's along either axis [cell sides] is near the border of
     # two cells: which one holds the block is not told (the cell reads unknown).
     max_offset: float = 0.38
+    blur_mid: tuple[float, float] = (0.09, 0.15)  # mid-grey share: sharp .. blurred
+    blur_accept: float = 0.99  # confidence a blurred letter needs
 
 
 def _rotation(cx: float, cy: float, yaw_deg: float, s: int) -> NDArray[np.float64]:
@@ -60,9 +63,32 @@ def _rotation(cx: float, cy: float, yaw_deg: float, s: int) -> NDArray[np.float6
     return np.asarray(m, np.float64)
 
 
+def blur_factor(grey: UInt8Array, rec: LetterRecogniser, cfg: BlockConfig) -> FloatArray:
+    """Per upright patch, the factor on its confidence that makes a blurred letter need more.
+
+    A sharp face is black or white with a thin anti-aliased rim round its letter; blur
+    widens the rim into mid-grey (the share of mid-grey pixels in the face's centre: <= 0.08
+    sharp, 0.11-0.25 at 3 px blur). The network, trained on sharp letters, is then
+    over-confident (a blurred Y read T at 0.9): the confidence needed to accept rises from
+    the recogniser's ``accept`` to ``cfg.blur_accept`` between ``cfg.blur_mid``'s bounds.
+    """
+    th = rec.config.thresholds
+    s = grey.shape[1]
+    a, b = round(0.2 * s), s - round(0.2 * s)
+    g = grey[:, a:b, a:b]
+    mid = ((g > th.dark + 15) & (g < th.bright - 15)).mean(axis=(1, 2))
+    lo, hi = cfg.blur_mid
+    blurred = np.clip((mid - lo) / (hi - lo), 0.0, 1.0)
+    need = rec.config.accept + (cfg.blur_accept - rec.config.accept) * blurred
+    return np.asarray(rec.config.accept / need, np.float64)
+
+
 def find_blocks(top: NDArray[np.bool_], rows: int, cols: int,
-                cfg: BlockConfig | None = None) -> tuple[list[BlockPose], NDArray[np.bool_]]:
-    """Block faces in a rectified top-face mask (``rows*50 x cols*50``).
+                cfg: BlockConfig | None = None, margin: int = 0
+                ) -> tuple[list[BlockPose], NDArray[np.bool_]]:
+    """Block faces in a rectified top-face mask (``(rows + 2 margin) * 50`` by
+    ``(cols + 2 margin) * 50``: the board and ``margin`` cells round it; faces whose centre
+    is off the board are left out).
 
     Returns the single-block faces and a (rows, cols) mask of cells a component covers that
     is not one block (two faces touching, a face cut by the image): those cells cannot be told.
@@ -94,11 +120,14 @@ def find_blocks(top: NDArray[np.bool_], rows: int, cols: int,
         cx, cy = cx + x0, cy + y0
         lo, hi = (1 - c.side_tolerance) * c.face_side * s, (1 + c.side_tolerance) * c.face_side * s
         fill = area / max(1.0, rw * rh)
-        if not (lo <= rw <= hi and lo <= rh <= hi and fill > 0.8):
-            r0, r1 = y0 // s, min(rows - 1, (y0 + h - 1) // s)
-            c0, c1 = x0 // s, min(cols - 1, (x0 + w - 1) // s)
+        # A face the board's edge cuts (a block hanging over it) has no trustworthy centre.
+        cut = x0 == 0 or y0 == 0 or x0 + w == mask.shape[1] or y0 + h == mask.shape[0]
+        if cut or not (lo <= rw <= hi and lo <= rh <= hi and fill > 0.8):
+            r0, r1 = max(0, y0 // s - margin), min(rows - 1, (y0 + h - 1) // s - margin)
+            c0, c1 = max(0, x0 // s - margin), min(cols - 1, (x0 + w - 1) // s - margin)
             unsure[r0: r1 + 1, c0: c1 + 1] = True
             continue
+        cx, cy = cx - margin * s, cy - margin * s
         # minAreaRect's angle is clockwise in image coordinates (y down): the top view's
         # counter-clockwise yaw is its negative, folded into (-45, 45].
         yaw = -((float(angle) + 45.0) % 90.0 - 45.0)
@@ -132,7 +161,8 @@ def _split(sub: NDArray[np.uint8], many: int, x0: int, y0: int, w: int, h: int
 
 
 def block_patches(board: UInt8Array, poses: list[BlockPose], yaws: list[float],
-                  fill: tuple[int, int, int], cfg: BlockConfig | None = None) -> UInt8Array:
+                  fill: tuple[int, int, int], cfg: BlockConfig | None = None, margin: int = 0
+                  ) -> UInt8Array:
     """(B, 50, 50, 3) upright, centred patches of ``board`` (one per pose, turned by the
     matching ``yaws``), everything outside the face's square painted ``fill``."""
     c = cfg or BlockConfig()
@@ -143,8 +173,8 @@ def block_patches(board: UInt8Array, poses: list[BlockPose], yaws: list[float],
     lo, hi = math.floor(s / 2 - half), math.ceil(s / 2 + half)
     keep[max(0, lo): hi, max(0, lo): hi] = 1
     for i, (p, yaw) in enumerate(zip(poses, yaws, strict=True)):
-        cx = (p.col + 0.5 + p.offset[0]) * s - 0.5
-        cy = (p.row + 0.5 + p.offset[1]) * s - 0.5
+        cx = (margin + p.col + 0.5 + p.offset[0]) * s - 0.5
+        cy = (margin + p.row + 0.5 + p.offset[1]) * s - 0.5
         patch = cv2.warpAffine(board, _rotation(cx, cy, yaw, s), (s, s), flags=cv2.INTER_LINEAR,
                                borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
         out[i] = fill
@@ -153,10 +183,11 @@ def block_patches(board: UInt8Array, poses: list[BlockPose], yaws: list[float],
 
 
 def read_blocks(rec: LetterRecogniser, board: UInt8Array, top: NDArray[np.bool_], rows: int,
-                cols: int, fill: tuple[int, int, int], cfg: BlockConfig | None = None
-                ) -> tuple[list[list[CellReading]], list[BlockPose]]:
+                cols: int, fill: tuple[int, int, int], cfg: BlockConfig | None = None,
+                margin: int = 0) -> tuple[list[list[CellReading]], list[BlockPose]]:
     """Readings of every cell from the blocks found in ``board`` (rectified at block-top
-    height, 50 px per cell) and its top-face mask ``top``; and the blocks' poses.
+    height, 50 px per cell, ``margin`` cells beyond the board on every side) and its
+    top-face mask ``top``; and the blocks' poses.
 
     A cell holds the block whose face centre lies in it; a cell with two centres, or covered
     by a component that is not one face, is unknown (``occupied``, no letter, confidence 0);
@@ -164,7 +195,7 @@ def read_blocks(rec: LetterRecogniser, board: UInt8Array, top: NDArray[np.bool_]
     """
     c = cfg or BlockConfig()
     s = CELL_PX
-    poses, unsure = find_blocks(top, rows, cols, c)
+    poses, unsure = find_blocks(top, rows, cols, c, margin)
     count = np.zeros((rows, cols), np.int64)
     far = np.zeros((rows, cols), np.bool_)
     for p in poses:
@@ -180,9 +211,12 @@ def read_blocks(rec: LetterRecogniser, board: UInt8Array, top: NDArray[np.bool_]
     readings: dict[tuple[int, int], CellReading] = {}
     if jobs:
         patches = block_patches(board, [single[i] for i, _ in jobs], [y for _, y in jobs], fill,
-                                c)
+                                c, margin)
         grey, chroma = grey_and_chroma(np.ascontiguousarray(patches.reshape(-1, s, 3)))
-        r = rec.read_cells(grey.reshape(-1, s, s), chroma.reshape(-1, s, s))
+        grey, chroma = grey.reshape(-1, s, s), chroma.reshape(-1, s, s)
+        r = rec.read_cells(grey, chroma)
+        conf_all = r.confidence * blur_factor(grey, rec, c)
+        r = replace(r, confidence=conf_all, accepted=r.occupied & (conf_all >= rec.config.accept))
         best: dict[int, int] = {}
         for j, (i, _) in enumerate(jobs):
             if i not in best or r.confidence[j] > r.confidence[best[i]]:
@@ -201,7 +235,8 @@ def read_blocks(rec: LetterRecogniser, board: UInt8Array, top: NDArray[np.bool_]
                 conf if occ else 0.0, float(r.state_confidence[j]))
     # How much face each cell's central window shows (a block-less cell must show none).
     q0, q1 = s // 4, s - s // 4
-    cover = np.asarray(top, np.float32).reshape(rows, s, cols, s)[:, q0:q1, :, q0:q1]
+    inner = top[margin * s: (margin + rows) * s, margin * s: (margin + cols) * s]
+    cover = np.asarray(inner, np.float32).reshape(rows, s, cols, s)[:, q0:q1, :, q0:q1]
     cover = cover.mean(axis=(1, 3))
     out: list[list[CellReading]] = []
     for i in range(rows):

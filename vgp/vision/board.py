@@ -63,7 +63,9 @@ class DetectConfig:
     min_area: float = 0.12  # board pixels / nominal board area below: not found
     max_reprojection_px: float = 3.0
     surround: float = 0.12  # beyond the nominal board grown by this [its longer side]: table
-    cast_levels: float = 12.0  # surround's median max - min channel above: white-balance it
+    # The surround's median (max - min channel) / max above this: a cast, white-balance it
+    # (the nominal grey-blue table: 0.08; a warm light's 1.28/0.72 cast: 0.4).
+    cast: float = 0.15
 
 
 @dataclass(frozen=True)
@@ -128,7 +130,7 @@ def surround_balanced(rgb: UInt8Array, prior_px: FloatArray | None,
     if len(px) < 50:
         return rgb
     mean = np.median(px, axis=0)
-    if float(mean.max() - mean.min()) < cfg.cast_levels or float(mean.min()) < 8:
+    if float(mean.max() - mean.min()) < cfg.cast * float(mean.max()) or float(mean.min()) < 4:
         return rgb
     gains = np.clip(mean.mean() / mean, 0.5, 2.0)
     return np.asarray(cv2.transform(rgb, np.diag(gains).astype(np.float32)), np.uint8)

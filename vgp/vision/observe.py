@@ -224,6 +224,17 @@ def light_normalised(board: NDArray[np.uint8], rgb: NDArray[np.uint8], fit: Boar
     return np.asarray(cv2.transform(board, np.diag(g).astype(np.float32)), np.uint8)
 
 
+#: Cells of view beyond the board's edge where blocks are looked for.
+BLOCK_MARGIN = 1
+
+
+def _grown(geom: GridGeometry, margin: int) -> GridGeometry:
+    """``geom`` with ``margin`` more cells on every side."""
+    corner = geom.world(np.array([-float(margin)]), np.array([-float(margin)]))[0, :2]
+    return replace(geom, rows=geom.rows + 2 * margin, cols=geom.cols + 2 * margin,
+                   corner_m=(float(corner[0]), float(corner[1])))
+
+
 def _pose_fields(pose: BlockPose | None, cell_m: float
                  ) -> tuple[tuple[float, float] | None, float | None]:
     """A found block's offset from its cell centre [mm, right and down in the top view] and
@@ -246,19 +257,27 @@ def read_board(frame: Frame, layout: BoardLayout, recogniser: LetterRecogniser |
     if frame.depth is not None:
         plane = fit_depth_plane(frame.depth, fit)
         fit = refine_with_plane(fit, plane)  # the tilt and height from depth
-    board = light_normalised(np.asarray(rectify(frame.rgb, fit, top), np.uint8), frame.rgb, fit)
     poses: dict[Cell, BlockPose] = {}
     if frame.depth is not None and plane is not None:
-        heights = rectified_heights(frame.depth, fit, plane, top)
+        # Depth gives each block's top face: read blocks where they are, turned upright. The
+        # view reaches a cell beyond the board, so a block hanging over its edge is whole.
+        m = BLOCK_MARGIN
+        wide = replace(fit, geometry=_grown(geom, m))
+        board = light_normalised(np.asarray(rectify(frame.rgb, wide, top), np.uint8),
+                                 frame.rgb, fit)
+        heights = rectified_heights(frame.depth, wide, plane, top)
         board = top_faces_only(board, heights, top)
-        # Depth gives each block's top face: read blocks where they are, turned upright.
         found, blocks = read_blocks(rec, board, heights > TOP_SHARE * top, layout.rows,
                                     layout.cols, BOARD_FILL,
                                     BlockConfig(face_side=layout.block_size_m /
-                                                layout.cell_size_m))
+                                                layout.cell_size_m), margin=m)
         readings = found
         poses = {(b.row, b.col): b for b in blocks}
+        board = board[m * CELL_PX: (m + layout.rows) * CELL_PX,
+                      m * CELL_PX: (m + layout.cols) * CELL_PX]
     else:
+        board = light_normalised(np.asarray(rectify(frame.rgb, fit, top), np.uint8), frame.rgb,
+                                 fit)
         readings = rec.read_board(board, layout.rows, layout.cols)
     seen = cells_in_view(fit, top)
     accept = rec.config.accept
