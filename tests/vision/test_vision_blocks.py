@@ -15,9 +15,9 @@ import pytest
 from vgp.exec.camera import Perturbation, capture
 from vgp.exec.sim import Simulation
 from vgp.model.mixed_pieces import generate
-from vgp.vision.blocks import find_blocks
+from vgp.vision.blocks import block_coverage, find_blocks, read_blocks
 from vgp.vision.cells import LetterRecogniser
-from vgp.vision.observe import read_board
+from vgp.vision.observe import BOARD_FILL, read_board
 
 S = 50  # px per cell of the rectified board
 
@@ -111,6 +111,7 @@ def _frame_counts(rec: LetterRecogniser, seed: int, yaw: float, offset: float,
 @pytest.mark.parametrize(("name", "yaw", "offset", "p"), [
     ("yaw45+offset0.3", 45.0, 0.3, Perturbation()),
     ("warm cast", 0.0, 0.0, Perturbation(light_tint=(1.28, 1.0, 0.72))),
+    ("cool cast", 0.0, 0.0, Perturbation(light_tint=(0.72, 1.0, 1.28))),
     ("dim, cool", 20.0, 0.1, Perturbation(light_gain=0.3, ambient_gain=0.3,
                                           light_tint=(0.75, 1.0, 1.25))),
     ("blur 3 px, noise 20", 10.0, 0.1, Perturbation(blur_sigma_px=3.0, noise_sigma=20.0)),
@@ -142,3 +143,20 @@ def test_offset_and_yaw_are_reported(rec: LetterRecogniser) -> None:
     assert abs(abs(c.yaw_deg) - 25.0) < 3.0
     assert obs.to_json()["cells"][4]["yaw_deg"] == c.yaw_deg
     assert math.isfinite(c.confidence)
+
+
+def test_empty_needs_depth_and_colour_to_agree(rec: LetterRecogniser) -> None:
+    """A face that colour shows but depth does not (a wrongly fitted plane) is unknown,
+    never empty."""
+    board = np.empty((2 * S, 2 * S, 3), np.uint8)
+    board[:] = BOARD_FILL
+    board[5:45, 55:95] = 230  # a white face in cell (0, 1)
+    top = np.zeros(board.shape[:2], np.bool_)
+    th = rec.config.thresholds
+    cells, poses = read_blocks(rec, board, top, 2, 2, BOARD_FILL,
+                               colour_cover=block_coverage(board, 2, 2, th))
+    assert not poses
+    assert cells[0][1].occupied and cells[0][1].letter is None
+    assert [cells[r][c].occupied for r, c in ((0, 0), (1, 0), (1, 1))] == [False] * 3
+    cells, _ = read_blocks(rec, board, top, 2, 2, BOARD_FILL)
+    assert not cells[0][1].occupied  # without the colour check depth alone says empty

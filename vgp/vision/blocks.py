@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vgp.vision.cells import CellReading, LetterRecogniser
-from vgp.vision.features import CELL_PX, grey_and_chroma
+from vgp.vision.features import CELL_PX, Thresholds, grey_and_chroma
 from vgp.world.glyphs import Colour
 
 UInt8Array = NDArray[np.uint8]
@@ -51,6 +51,7 @@ class BlockConfig:
     # A centre this far from its cell's along either axis [cell sides] is near the border of
     # two cells: which one holds the block is not told (the cell reads unknown).
     max_offset: float = 0.38
+    colour_empty: float = 0.5  # block-like colour share of an empty cell's centre above: "?"
     blur_mid: tuple[float, float] = (0.09, 0.15)  # mid-grey share: sharp .. blurred
     blur_accept: float = 0.99  # confidence a blurred letter needs
 
@@ -182,16 +183,30 @@ def block_patches(board: UInt8Array, poses: list[BlockPose], yaws: list[float],
     return out
 
 
+def block_coverage(board: UInt8Array, rows: int, cols: int, th: Thresholds) -> FloatArray:
+    """(rows, cols): share of each cell's central window that looks like a block face in
+    colour (neutral and dark or bright), in a light-normalised rectified RGB board."""
+    s = CELL_PX
+    grey, chroma = grey_and_chroma(np.ascontiguousarray(board))
+    like = (chroma < th.chroma) & ((grey < th.dark) | (grey > th.bright))
+    q0, q1 = s // 4, s - s // 4
+    win = like.reshape(rows, s, cols, s)[:, q0:q1, :, q0:q1]
+    return np.asarray(win.mean(axis=(1, 3)), np.float64)
+
+
 def read_blocks(rec: LetterRecogniser, board: UInt8Array, top: NDArray[np.bool_], rows: int,
                 cols: int, fill: tuple[int, int, int], cfg: BlockConfig | None = None,
-                margin: int = 0) -> tuple[list[list[CellReading]], list[BlockPose]]:
+                margin: int = 0, colour_cover: FloatArray | None = None
+                ) -> tuple[list[list[CellReading]], list[BlockPose]]:
     """Readings of every cell from the blocks found in ``board`` (rectified at block-top
     height, 50 px per cell, ``margin`` cells beyond the board on every side) and its
     top-face mask ``top``; and the blocks' poses.
 
     A cell holds the block whose face centre lies in it; a cell with two centres, or covered
     by a component that is not one face, is unknown (``occupied``, no letter, confidence 0);
-    a cell with no centre is empty unless faces cover its centre (then unknown too).
+    a cell with no centre is empty unless faces cover its centre (then unknown too), or
+    unless ``colour_cover`` (:func:`block_coverage`) says a face is there: depth and colour
+    must agree that a cell is empty (a wrongly fitted plane hides block tops from depth).
     """
     c = cfg or BlockConfig()
     s = CELL_PX
@@ -245,7 +260,8 @@ def read_blocks(rec: LetterRecogniser, board: UInt8Array, top: NDArray[np.bool_]
             got = readings.get((i, j))
             if got is not None and not unsure[i, j] and not far[i, j]:
                 row.append(got)
-            elif count[i, j] or unsure[i, j] or cover[i, j] > c.empty_coverage:
+            elif (count[i, j] or unsure[i, j] or cover[i, j] > c.empty_coverage
+                  or (colour_cover is not None and colour_cover[i, j] > c.colour_empty)):
                 row.append(CellReading(i, j, True, None, None,
                                        got.candidate if got else None, 0.0, 0.0))
             else:

@@ -6,7 +6,9 @@ is found from image evidence, not from the nominal pose:
 
 1. *Board pixels*: the board is the one saturated, warm-hued surface in view (tan wood with
    brown grid lines); blocks are neutral black or white, the table grey, the port's ship deck
-   blue. A light blur first, so sensor noise on black faces does not look saturated.
+   blue. A light blur first, so sensor noise on black faces does not look saturated. When
+   no board is found so, a colour cast may have turned the table board-coloured: the image
+   is white-balanced on the surround (:func:`surround_balanced`) and looked at again.
 2. *Outline*: the convex hull of the board pixels inside a generous window around where the
    nominal pose puts the board. Blocks on the edge cells cut notches into the board's outline
    (their top faces overhang its edge in a perspective view), the hull bridges them.
@@ -428,7 +430,21 @@ def find_board(rgb: UInt8Array, geom: GridGeometry, intr: Intrinsics,
         raise VisionError(f"image is {rgb.shape[1]}x{rgb.shape[0]}, intrinsics are for "
                           f"{intr.width}x{intr.height}")
     prior_px = prior.project(geom.corners(), intr) if prior is not None else None
-    mask = _window(board_mask(surround_balanced(rgb, prior_px, cfg), cfg), prior_px, cfg.window)
+    try:
+        return _find_board(rgb, geom, intr, prior, prior_px, cfg)
+    except BoardNotFound:
+        balanced = surround_balanced(rgb, prior_px, cfg)
+        if balanced is rgb:
+            raise
+        # A colour cast may have made the table board-coloured: look again without it.
+        return _find_board(balanced, geom, intr, prior, prior_px, cfg)
+
+
+def _find_board(looked: UInt8Array, geom: GridGeometry, intr: Intrinsics,
+                prior: CameraPose | None, prior_px: FloatArray | None, cfg: DetectConfig
+                ) -> BoardFit:
+    """``find_board`` on the colours of ``looked`` (the image or its white-balanced copy)."""
+    mask = _window(board_mask(looked, cfg), prior_px, cfg.window)
     area = float(np.count_nonzero(mask))
     expected = (float(cv2.contourArea(prior_px.astype(np.float32))) if prior_px is not None
                 else float(mask.size))
@@ -518,8 +534,12 @@ class Plane:
     rms_m: float = 0.0
 
 
-def fit_depth_plane(depth_m: NDArray[np.floating], fit: BoardFit, step: int = 6) -> Plane:
+def fit_depth_plane(depth_m: NDArray[np.floating], fit: BoardFit, step: int = 6,
+                    below_m: float | None = None) -> Plane:
     """Fit the board plane to the depth of the board pixels the detection saw.
+
+    ``below_m``: first drop the pixels higher than this above the board plane the fit's pose
+    gives (block tops a colour cast made board-coloured would otherwise tilt the plane).
 
     Heights are measured from this plane rather than from the camera pose: for a narrow
     field of view the pose's tilt is poorly fixed by four corners (a tilt and a shift look
@@ -541,6 +561,11 @@ def fit_depth_plane(depth_m: NDArray[np.floating], fit: BoardFit, step: int = 6)
     xs, ys, d = xs[ok], ys[ok], d[ok]
     pts = np.stack([(xs - intr.cx) / intr.fx * d, (ys - intr.cy) / intr.fy * d, d], axis=1)
     keep = np.ones(len(pts), bool)
+    if below_m is not None:
+        posed = plane_from_pose(fit.pose, fit.geometry.plane_z_m)
+        low = pts @ posed.normal + posed.offset < below_m
+        if low.sum() >= 50:
+            keep = low
     normal, centre, rms = np.array([0.0, 0.0, -1.0]), pts.mean(axis=0), 0.0
     for _ in range(4):
         sel = pts[keep]

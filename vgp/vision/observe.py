@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from vgp.model.mixed_pieces import Cell, Grid, MixedPiecesScenario
 from vgp.model.port import PortScenario, Size
 from vgp.vision import VisionError
-from vgp.vision.blocks import BlockConfig, BlockPose, read_blocks
+from vgp.vision.blocks import BlockConfig, BlockPose, block_coverage, read_blocks
 from vgp.vision.board import (
     BoardFit,
     BoardNotFound,
@@ -255,7 +255,7 @@ def read_board(frame: Frame, layout: BoardLayout, recogniser: LetterRecogniser |
     top = layout.block_size_m
     plane = None
     if frame.depth is not None:
-        plane = fit_depth_plane(frame.depth, fit)
+        plane = fit_depth_plane(frame.depth, fit, below_m=top / 2)
         fit = refine_with_plane(fit, plane)  # the tilt and height from depth
     poses: dict[Cell, BlockPose] = {}
     if frame.depth is not None and plane is not None:
@@ -265,12 +265,16 @@ def read_board(frame: Frame, layout: BoardLayout, recogniser: LetterRecogniser |
         wide = replace(fit, geometry=_grown(geom, m))
         board = light_normalised(np.asarray(rectify(frame.rgb, wide, top), np.uint8),
                                  frame.rgb, fit)
+        inner = board[m * CELL_PX: (m + layout.rows) * CELL_PX,
+                      m * CELL_PX: (m + layout.cols) * CELL_PX]
+        looks = block_coverage(inner, layout.rows, layout.cols, rec.config.thresholds)
         heights = rectified_heights(frame.depth, wide, plane, top)
         board = top_faces_only(board, heights, top)
         found, blocks = read_blocks(rec, board, heights > TOP_SHARE * top, layout.rows,
                                     layout.cols, BOARD_FILL,
                                     BlockConfig(face_side=layout.block_size_m /
-                                                layout.cell_size_m), margin=m)
+                                                layout.cell_size_m), margin=m,
+                                    colour_cover=looks)
         readings = found
         poses = {(b.row, b.col): b for b in blocks}
         board = board[m * CELL_PX: (m + layout.rows) * CELL_PX,
