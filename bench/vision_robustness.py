@@ -37,6 +37,7 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -376,9 +377,11 @@ def main() -> int:
     ap.add_argument("--only", default="", help="comma-separated condition names "
                     "(default: all)")
     ap.add_argument("--quiet", action="store_true", help="no per-error examples")
+    ap.add_argument("--model", type=Path, default=None,
+                    help="letter model (default: the shipped one)")
     args = ap.parse_args()
     only = {s for s in args.only.split(",") if s}
-    rec = LetterRecogniser.load()
+    rec = LetterRecogniser.load(args.model)
     t0 = time.perf_counter()
     print(f"vision robustness: seed {args.seed}, {args.size}x{args.size} px, load "
           f"{os.getloadavg()[0]:.2f}", flush=True)

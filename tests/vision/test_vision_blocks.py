@@ -142,6 +142,7 @@ def test_offset_and_yaw_are_reported(rec: LetterRecogniser) -> None:
     assert abs(c.offset_mm[0]) < 2.0 and abs(c.offset_mm[1] + 10.0) < 2.0
     assert abs(abs(c.yaw_deg) - 25.0) < 3.0
     assert obs.to_json()["cells"][4]["yaw_deg"] == c.yaw_deg
+    assert obs.off_centre(5.0) == ((1, 1),) and obs.off_centre(15.0) == ()
     assert math.isfinite(c.confidence)
 
 

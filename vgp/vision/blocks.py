@@ -47,12 +47,13 @@ class BlockConfig:
     side_tolerance: float = 0.22  # accepted relative departure of the fitted sides
     min_area: float = 0.15  # components smaller than this share of a face: specks
     ambiguous_deg: float = 38.0  # |yaw| above this: read both candidate turns
+    turn_margin: float = 0.1  # ... and the better must beat the other's confidence by this
     empty_coverage: float = 0.15  # face share of a block-less cell's centre above: "?"
     # A centre this far from its cell's along either axis [cell sides] is near the border of
     # two cells: which one holds the block is not told (the cell reads unknown).
     max_offset: float = 0.38
     colour_empty: float = 0.5  # block-like colour share of an empty cell's centre above: "?"
-    blur_mid: tuple[float, float] = (0.09, 0.15)  # mid-grey share: sharp .. blurred
+    blur_mid: tuple[float, float] = (0.085, 0.12)  # mid-grey share: sharp .. blurred
     blur_accept: float = 0.99  # confidence a blurred letter needs
 
 
@@ -71,13 +72,16 @@ def blur_factor(grey: UInt8Array, rec: LetterRecogniser, cfg: BlockConfig) -> Fl
     widens the rim into mid-grey (the share of mid-grey pixels in the face's centre: <= 0.08
     sharp, 0.11-0.25 at 3 px blur). The network, trained on sharp letters, is then
     over-confident (a blurred Y read T at 0.9): the confidence needed to accept rises from
-    the recogniser's ``accept`` to ``cfg.blur_accept`` between ``cfg.blur_mid``'s bounds.
+    the recogniser's ``accept`` to ``cfg.blur_accept`` between ``cfg.blur_mid``'s bounds,
+    judged on the larger of the patch's share and the frame's median one.
     """
     th = rec.config.thresholds
     s = grey.shape[1]
     a, b = round(0.2 * s), s - round(0.2 * s)
     g = grey[:, a:b, a:b]
     mid = ((g > th.dark + 15) & (g < th.bright - 15)).mean(axis=(1, 2))
+    if len(mid):  # blur is the frame's: a face that happens to look sharp gets no pass
+        mid = np.maximum(mid, np.median(mid))
     lo, hi = cfg.blur_mid
     blurred = np.clip((mid - lo) / (hi - lo), 0.0, 1.0)
     need = rec.config.accept + (cfg.blur_accept - rec.config.accept) * blurred
@@ -239,7 +243,11 @@ def read_blocks(rec: LetterRecogniser, board: UInt8Array, top: NDArray[np.bool_]
         for i, j in best.items():
             p = single[i]
             others = [k for k, (ii, _) in enumerate(jobs) if ii == i and k != j]
-            disagree = any(r.accepted[k] and r.candidate[k] != r.candidate[j] for k in others)
+            # The other turn's letter must be clearly less likely (a letter on its side can
+            # still look like some letter to the network).
+            disagree = any(r.accepted[k] and r.candidate[k] != r.candidate[j]
+                           and r.confidence[k] > r.confidence[j] - c.turn_margin
+                           for k in others)
             occ = bool(r.occupied[j])
             cand = rec.letters[int(r.candidate[j])] if occ else None
             conf = 0.0 if disagree else float(r.confidence[j])

@@ -22,6 +22,7 @@ where the image comes from (the simulator's camera, ``vgp.exec.camera``) is the 
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
@@ -124,6 +125,12 @@ class Observation:
     def text(self) -> str:
         """The grid as the scenario's ``initial:`` block: letters, ``.`` and ``?``."""
         return "\n".join(" ".join(c.token for c in row) for row in self.cells) + "\n"
+
+    def off_centre(self, tolerance_mm: float) -> tuple[Cell, ...]:
+        """Cells whose found block's centre is farther than ``tolerance_mm`` from the cell's
+        (a misplacement the monitor may correct; only frames with depth find blocks)."""
+        return tuple((c.row, c.col) for row in self.cells for c in row
+                     if c.offset_mm is not None and math.hypot(*c.offset_mm) > tolerance_mm)
 
     def to_json(self) -> dict[str, Any]:
         return {
