@@ -398,3 +398,12 @@ def test_replanning_starts_from_an_observed_state(
         small.problem(back)
     with pytest.raises(PlanningError, match="every container once"):
         small.problem(PortState.make(end.positions, ["M"]))
+
+
+def test_generated_names_skip_those_the_pddl_problem_keeps() -> None:
+    # the 44th label was R1, a rank of the PDDL problem, and the scenario was refused
+    sc = generate_port(0, depth=3, width=6, max_height=6, in_port=100, on_ship=0, returns=0,
+                       retrievals=1)
+    names = [c.name for c in sc.containers]
+    assert len(set(names)) == 100 and "R1" not in names and names[:3] == ["A", "B", "C"]
+    assert not list(sc.problems())

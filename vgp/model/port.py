@@ -822,7 +822,7 @@ def generate_port(
             f"{retrievals} retrievals of {in_port} in the port do not add up"
         )
     size = f"a port of {depth} bays x {max_height} tiers x {width} columns"
-    labels = [_label(i) for i in range(n)]
+    labels = _labels(n)
     big = set(rng.sample(labels, large))
     containers = tuple(Container(x, Size.LARGE if x in big else Size.SMALL) for x in labels)
     heights = {(b, w): 0 for b in range(1, depth + 1) for w in range(1, width + 1)}
@@ -859,7 +859,15 @@ def generate_port(
     )
 
 
-def _label(i: int) -> str:
-    """A, B, ..., Z, A1, B1, ...: the paper labels its containers with letters."""
-    letter = chr(ord("A") + i % 26)
-    return letter if i < 26 else f"{letter}{i // 26}"
+def _labels(n: int) -> list[str]:
+    """A, B, ..., Z, A1, B1, ...: the paper labels its containers with letters; names the
+    PDDL problem keeps for itself (R1, a rank) are skipped."""
+    out: list[str] = []
+    i = 0
+    while len(out) < n:
+        letter = chr(ord("A") + i % 26)
+        name = letter if i < 26 else f"{letter}{i // 26}"
+        if not (_RESERVED_RE.match(name.lower()) or name.lower() in _PDDL_WORDS):
+            out.append(name)
+        i += 1
+    return out
