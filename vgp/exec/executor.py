@@ -59,6 +59,11 @@ class ExecutionReport(Generic[S]):
     final_poses: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
 
     @property
+    def contact_count(self) -> int:
+        """Unintended contacts of the arm or the carried body (one per pair and step)."""
+        return sum(len(s.contacts) for s in self.steps)
+
+    @property
     def final_text(self) -> str:
         """The final state in the scenario's own text form."""
         fs = self.final_state
@@ -73,9 +78,13 @@ class ExecutionReport(Generic[S]):
                 {"index": s.index, "action": s.action, "ok": s.ok, "message": s.message,
                  "failures": [f.value for f in s.failures],
                  "travel_mm": _num(s.travel_mm, 1), "duration_s": _num(s.duration_s, 3),
-                 "wall_s": _num(s.wall_s, 4), "tcp_error_mm": _num(s.tcp_error_mm, 2)}
+                 "wall_s": _num(s.wall_s, 4), "tcp_error_mm": _num(s.tcp_error_mm, 2),
+                 "contacts": [{"body": c.body, "other": c.other, "depth_mm": round(c.depth_mm, 2),
+                               "force_n": round(c.force_n, 2), "at_s": round(c.first_s, 3),
+                               "duration_s": round(c.duration_s, 3)} for c in s.contacts]}
                 for s in self.steps
             ],
+            "contacts": self.contact_count,
             "events": [{"before_step": e.before_step, "kind": e.kind.value,
                         "description": e.description} for e in self.events],
             "measured_travel_mm": _num(self.measured_travel_mm, 1),

@@ -30,6 +30,7 @@ from vgp.errors import VgpError
 from vgp.exec.ik import IKOptions, solve_ik, tool_down_pose
 from vgp.exec.motion import MotionOptions, Segment, Waypoint, joint_paths
 from vgp.exec.robot import (
+    ARM_CONTACTS_SENSOR,
     BASE_BODY,
     GRIPPER_BODY,
     JOINT_NAMES,
@@ -37,6 +38,7 @@ from vgp.exec.robot import (
     ArmModel,
     FloatArray,
     JointLimits,
+    contacts_sensor,
     se3_from_pos_quat,
 )
 
@@ -77,6 +79,25 @@ class Failure(Enum):
     UNSTABLE = "unstable"  # MuJoCo diverged; later steps do not run
     UNREACHABLE = "unreachable"  # IK failed at run time (after drift or events)
     BLOCKED = "blocked"  # another body stands in the way down (port: a covered container)
+    CONTACT = "contact"  # the arm or the carried body touched something it should not
+    UNSAFE = "unsafe"  # refused before moving: the planned path would hit a neighbour
+
+
+@dataclass(frozen=True)
+class Contact:
+    """An unintended contact during a step: the arm (a link) or the carried body touching
+    another body than the one being picked or the carried body's support."""
+
+    body: str  # the arm's link or the carried body (MuJoCo body name)
+    other: str  # the body touched (a world geom's own name: the floor, the hull)
+    depth_mm: float  # deepest penetration seen
+    force_n: float  # largest normal force seen
+    first_s: float  # simulated time of the first touch
+    duration_s: float  # from the first to the last physics step it was seen
+
+    def describe(self) -> str:
+        return (f"{self.body} touched {self.other} ({self.depth_mm:.1f} mm deep, "
+                f"{self.force_n:.1f} N, {1000 * self.duration_s:.0f} ms)")
 
 
 @dataclass(frozen=True)
@@ -92,6 +113,7 @@ class StepResult:
     wall_s: float
     tcp_error_mm: float  # true tool position vs the step's last waypoint
     failures: tuple[Failure, ...] = ()  # empty when ok
+    contacts: tuple[Contact, ...] = ()  # unintended contacts, one per pair of bodies
 
 
 class Graspable(Protocol):
@@ -148,6 +170,20 @@ class ArmSimulation:
         self._body_vadr = {b.name: int(m.jnt_dofadr[m.body_jntadr[m.body(b.name).id]])
                            for b in self.bodies}
         self._eq = {b.name: m.equality(b.weld).id for b in self.bodies}
+        # Contact watch: the arm's bodies (the tree under the base) and, while held, the
+        # carried body are watched; a contact of theirs with anything else but the step's
+        # target (the arm) or the carried body's support is a Contact of the step.
+        base_id = m.body(BASE_BODY).id
+        self._arm_body = np.array([self._in_subtree(i, base_id) for i in range(m.nbody)])
+        self._geom_body = np.array(m.geom_bodyid)
+        self._target: int | None = None  # body the step picks or places
+        self._support: frozenset[int] = frozenset()  # what the carried body stood on
+        self._contacts: dict[tuple[int, int], list[float]] = {}  # (watched, other) body/geom
+        self._force = np.zeros(6)
+        # Contact-count sensors (vgp.exec.robot.add_contact_sensors): -1 when a scene has none,
+        # and then every step with a contact is scanned.
+        self._sensor_adr = {name: self._sensor(contacts_sensor(name)) for name in self._body_id}
+        self._arm_sensor = self._sensor(ARM_CONTACTS_SENSOR)
         mujoco.mj_kinematics(m, self.data)
         base = m.body(BASE_BODY).id
         self.arm = ArmModel(world_to_base=se3_from_pos_quat(self.data.xpos[base],
@@ -155,6 +191,7 @@ class ArmSimulation:
         self.limits: JointLimits = self._servo_limits()
         self.drift_rate_rad_s = np.zeros(len(JOINT_NAMES))  # joint-offset drift, see set_drift
         self.held: Held | None = None
+        self._update_watch()
         self.diverged: str | None = None
         self._pending_vacuum_loss: float | None = None
         self._mj_warnings: list[str] = []
@@ -163,6 +200,17 @@ class ArmSimulation:
         self._frame_period_s = math.inf
         self._next_frame_s = math.inf
         self._home(home_m)
+
+    def _sensor(self, name: str) -> int:
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+        return int(self.model.sensor_adr[sid]) if sid >= 0 else -1
+
+    def _in_subtree(self, body: int, root: int) -> bool:
+        while body > 0:
+            if body == root:
+                return True
+            body = int(self.model.body_parentid[body])
+        return False
 
     def _servo_limits(self) -> JointLimits:
         """The motion options' limits, each joint's speed capped where its servo's torque
@@ -204,11 +252,108 @@ class ArmSimulation:
         """A step's result: ok when nothing went wrong, tool error against ``target``."""
         err = (float(np.linalg.norm(self.tcp_position() - np.asarray(target)))
                if target is not None else 0.0)
+        contacts = self.step_contacts()
+        if contacts:
+            problems = [*problems, (Failure.CONTACT, "; ".join(c.describe() for c in contacts))]
         return StepResult(
             index, label, not problems, "; ".join(m for _, m in problems) or "ok",
             1000 * float(sum(travel_m)), self.data.time - sim0, time.perf_counter() - wall0,
-            1000 * err, tuple(f for f, _ in problems),
+            1000 * err, tuple(f for f, _ in problems), contacts,
         )
+
+    # ------------------------------------------------------------------------ contact watch
+
+    def begin_step(self, target: str | None) -> None:
+        """A step starts: forget earlier contacts; the arm may touch ``target`` (the body it
+        picks or places) and the body it holds."""
+        self._contacts.clear()
+        self._target = self._body_id[target] if target is not None else None
+        self._update_watch()
+
+    def _body_label(self, body: int, geom: int) -> str:
+        """A body's name; for the world body the geom's own name (floor, deck, hull)."""
+        m = self.model
+        if body == 0:
+            return m.geom(geom).name or f"world geom {geom}"
+        return str(m.body(body).name)
+
+    def step_contacts(self) -> tuple[Contact, ...]:
+        """The unintended contacts since :meth:`begin_step`, deepest first."""
+        out = []
+        for (a, gb), (first, last, depth, force) in self._contacts.items():
+            body_b = int(self._geom_body[gb])
+            out.append(Contact(str(self.model.body(a).name), self._body_label(body_b, gb),
+                               1000 * depth, force, first, last - first))
+        return tuple(sorted(out, key=lambda c: (-c.depth_mm, c.body, c.other)))
+
+    def _update_watch(self) -> None:
+        """Which bodies are watched, and what each may touch (the arm: itself, the held body
+        and the step's target; the carried body: the arm and its support)."""
+        held = self._body_id[self.held.body.name] if self.held is not None else None
+        self._watched = self._arm_body.copy()
+        self._ok_arm = self._arm_body.copy()
+        self._ok_held = self._arm_body.copy()
+        for b in (held, self._target):
+            if b is not None:
+                self._ok_arm[b] = True
+        if held is not None:
+            self._watched[held] = True
+            self._ok_held[list(self._support)] = True
+        self._held_id = -1 if held is None else held
+        # Sensor addresses read each step: the arm's and the held body's contact counts.
+        adr = [self._arm_sensor] + ([self._sensor_adr[self.held.body.name]]
+                                    if self.held is not None else [])
+        self._watch_adr = None if min(adr) < 0 else adr
+
+    def _watch_contacts(self) -> None:
+        """Record the contacts of watched bodies that are not allowed (every physics step:
+        a link can pass through a box between two looks); vectorised, since most steps
+        have only allowed contacts (the cup on its target, stacked boxes)."""
+        d = self.data
+        if self._watch_adr is not None and not any(d.sensordata[a] for a in self._watch_adr):
+            return  # the usual case: only boxes on boxes
+        geoms = d.contact.geom
+        b = self._geom_body[geoms]
+        arm, held = self._arm_body[b], b == self._held_id
+        bad0 = (arm[:, 0] & ~self._ok_arm[b[:, 1]]) | (held[:, 0] & ~self._ok_held[b[:, 1]])
+        bad1 = (arm[:, 1] & ~self._ok_arm[b[:, 0]]) | (held[:, 1] & ~self._ok_held[b[:, 0]])
+        for i in np.flatnonzero(bad0 | bad1):
+            swap = not bad0[i]
+            watched, other_geom = int(b[i, 1 if swap else 0]), int(geoms[i, 0 if swap else 1])
+            mujoco.mj_contactForce(self.model, d, int(i), self._force)
+            depth = max(0.0, -float(d.contact.dist[i]))
+            rec = self._contacts.get((watched, other_geom))
+            if rec is None:
+                self._contacts[(watched, other_geom)] = [d.time, d.time, depth,
+                                                         float(self._force[0])]
+            else:
+                rec[1] = d.time
+                rec[2] = max(rec[2], depth)
+                rec[3] = max(rec[3], float(self._force[0]))
+
+    def _carry_mode(self, name: str, held: bool) -> None:
+        """A held body stops colliding with the arm (contype 4 meets neither side's
+        conaffinity) but still collides with the scene: the weld holds it, and the cup's
+        contact with it, allowed anyway, would only cost a contact scan at every step."""
+        m, b = self.model, self._body_id[name]
+        start, n = int(m.body_geomadr[b]), int(m.body_geomnum[b])
+        m.geom_contype[start : start + n] = 4 if held else 1
+
+    def _support_of(self, body: Graspable) -> frozenset[int]:
+        """What ``body`` stands on: the bodies whose top meets its bottom under it, or the
+        world (floor, board, deck) when none does."""
+        p = self.body_position(body.name)
+        hx, hy, hz = body.half_m
+        under = set()
+        for other in self.bodies:
+            if other.name == body.name:
+                continue
+            q = self.body_position(other.name)
+            gx, gy, gz = other.half_m
+            if (abs(q[0] - p[0]) < hx + gx and abs(q[1] - p[1]) < hy + gy
+                    and abs((q[2] + gz) - (p[2] - hz)) < 0.005):
+                under.add(self._body_id[other.name])
+        return frozenset(under) if under else frozenset({0})
 
     def tcp_position(self) -> FloatArray:
         return np.array(self.data.site_xpos[self._tcp])
@@ -273,6 +418,8 @@ class ArmSimulation:
                 for k in range(start, min(n, start + _CHECK_EVERY)):
                     d.ctrl[act] = ctrl[k]
                     mujoco.mj_step(m, d)
+                    if d.ncon:
+                        self._watch_contacts()
                     path[k + 1] = d.site_xpos[tcp]
                     if hook is not None and d.time >= self._next_frame_s - 1e-9:
                         self._next_frame_s += self._frame_period_s
@@ -374,8 +521,11 @@ class ArmSimulation:
         m.eq_data[eq, 0:3] = 0.0
         m.eq_data[eq, 3:6] = rel_pos
         m.eq_data[eq, 6:10] = rel_quat
+        self._support = self._support_of(body)
         d.eq_active[eq] = 1
         self.held = Held(body, eq)
+        self._carry_mode(body.name, True)
+        self._update_watch()
 
     def _release(self) -> None:
         """Switch the vacuum off. The released body gets a small downward speed, well above
@@ -387,6 +537,9 @@ class ArmSimulation:
             name = self.held.body.name
             self.data.eq_active[self.held.eq_id] = 0
             self.held = None
+            self._support = frozenset()
+            self._carry_mode(name, False)
+            self._update_watch()
             vz = self._body_vadr[name] + 2
             wake = -10.0 * float(self.model.opt.sleep_tolerance)
             self.data.qvel[vz] = min(float(self.data.qvel[vz]), wake)

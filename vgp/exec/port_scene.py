@@ -17,7 +17,7 @@ import cv2
 import mujoco
 import numpy as np
 
-from vgp.exec.robot import ARM_XML, GRIPPER_BODY
+from vgp.exec.robot import ARM_XML, GRIPPER_BODY, add_contact_sensors
 from vgp.exec.scene import (
     MAX_RENDER_PX,
     PERSPECTIVE_CAMERA,
@@ -242,5 +242,6 @@ def build_port_scene(
     eye = np.array([x1 + 0.3, y0 - 0.3, lay.safe_height_m(0.0) + 0.1])
     world.add_camera(name=PERSPECTIVE_CAMERA, pos=list(eye),
                      quat=look_at(eye, target, np.array([0.0, 0.0, 1.0])), fovy=50.0)
+    add_contact_sensors(spec, (c.name for c in containers))
     return PortScene(spec.compile(), lay, tuple(containers), ship_slots)
 

@@ -182,6 +182,7 @@ class PortSimulation(ArmSimulation):
             self.cancel_vacuum_loss()  # a loss scheduled for this step's transfer, if none ran
             return self.step_result(index, label, problems, travel, sim0, wall0, target)
 
+        self.begin_step(self._by_container[move.container.name].name)
         if self.diverged:
             problems.append((Failure.UNSTABLE, f"not run: {self.diverged}"))
             return result(None)

@@ -8,9 +8,11 @@ Pinocchio's own base frame explicitly, so a scene may place the arm anywhere.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
@@ -34,6 +36,26 @@ ELBOW_FRAME = "forearm_link"
 WRIST_FRAMES = ("wrist_1_link", "wrist_2_link", "wrist_3_link", "gripper")
 
 FloatArray = NDArray[np.float64]
+ARM_CONTACTS_SENSOR = "contacts_arm"  # how many contacts the arm's links have
+
+
+def contacts_sensor(body: str) -> str:
+    """Name of the sensor counting ``body``'s contacts (see :func:`add_contact_sensors`)."""
+    return f"contacts_{body}"
+
+
+def add_contact_sensors(spec: mujoco.MjSpec, bodies: Iterable[str]) -> None:
+    """Contact-count sensors for the arm (its subtree) and for each of ``bodies``: MuJoCo
+    counts in C, so the executor's per-step watch reads one number instead of scanning the
+    contact list in Python when nothing of the arm or the carried body touches anything."""
+    found, reduce_none, num = 1, 0, 1  # data="found" reduce="none" num="1"
+    spec.add_sensor(name=ARM_CONTACTS_SENSOR, type=mujoco.mjtSensor.mjSENS_CONTACT,
+                    objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=BASE_BODY,
+                    intprm=[found, reduce_none, num])
+    for b in bodies:
+        spec.add_sensor(name=contacts_sensor(b), type=mujoco.mjtSensor.mjSENS_CONTACT,
+                        objtype=mujoco.mjtObj.mjOBJ_BODY, objname=b,
+                        intprm=[found, reduce_none, num])
 
 
 @dataclass(frozen=True)

@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from vgp.exec.robot import ARM_XML, GRIPPER_BODY
+from vgp.exec.robot import ARM_XML, GRIPPER_BODY, add_contact_sensors
 from vgp.model.mixed_pieces import Grid, grid_cells, letter_colour
 from vgp.world.glyphs import FACE_LEVELS, GLYPH_PX, Colour, face_texture
 from vgp.world.layout import TOP_CAMERA_FOVY_DEG, BoardLayout, top_camera_height
@@ -219,6 +219,7 @@ def build_spec(
     world.add_camera(name=PERSPECTIVE_CAMERA, pos=list(eye),
                      quat=look_at(eye, centre - np.array([0.15, 0.0, -0.05]),
                                    np.array([0.0, 0.0, 1.0])), fovy=50.0)
+    add_contact_sensors(spec, (b.name for b in blocks))
     return spec, lay, tuple(blocks)
 
 

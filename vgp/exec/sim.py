@@ -135,11 +135,13 @@ class Simulation(ArmSimulation):
         def result(target: tuple[float, float, float] | None) -> StepResult:
             return self.step_result(index, label, problems, travel, sim0, wall0, target)
 
+        cell = action_cell(action)
+        target = self.held_block if action.name != "pick" else self.block_in(cell)
+        self.begin_step(target.name if target is not None else None)
         if self.diverged:
             problems.append((Failure.UNSTABLE, f"not run: {self.diverged}"))
             return result(None)
         wps, paths = self.step_paths(index, action)
-        cell = action_cell(action)
         carried = self.held_block
         for wp, path in zip(wps, paths, strict=True):
             self._move(path, travel)

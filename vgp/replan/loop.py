@@ -43,6 +43,7 @@ class StepLine:
     decision_wall_s: float = 0.0  # measured; not in the text, which a seed must reproduce
     message: str = ""
     remaining: int = 0  # steps the plan has left after this one (after a decision: the new)
+    contacts: int = 0  # unintended contacts the step reported (vgp.exec.physics.Contact)
 
     def text(self) -> str:
         head = (f"step {self.step:3d} [{self.remaining:3d} left] {self.action:<28s} "
@@ -94,6 +95,7 @@ class EpisodeReport:
             "initial_travel_mm": round(self.initial_travel_mm, 1),
             "reason": self.reason, "wall_s": round(self.wall_s, 3),
             "monitor": [line.text() for line in self.lines],
+            "contacts": sum(line.contacts for line in self.lines),
         }
 
 
@@ -186,7 +188,7 @@ def run_episode(
         step += 1
         dm = adapter.dm(expected, observed)
         line = StepLine(step - 1, str(action), events, rep.ok, rep.travel_mm, dm,
-                        message=rep.message, remaining=len(plan) - i)
+                        message=rep.message, remaining=len(plan) - i, contacts=rep.contacts)
         if dm > 0:
             d = replanner.decide(observed, expected, plan[i:], dm, step)
             planning += d.spent_s

@@ -236,7 +236,7 @@ class SimWorld:
             except ValueError as e:  # not an action of this scenario (a foreign plan)
                 report = StepReport(False, 0.0, str(e))
             else:
-                report = StepReport(res.ok, res.travel_mm, res.message)
+                report = StepReport(res.ok, res.travel_mm, res.message, len(res.contacts))
         self._predict(action, report.ok)
         self._pending = StepTiming(index, label, time.perf_counter() - t0)
         if self.frames is not None:

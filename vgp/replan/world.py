@@ -35,6 +35,7 @@ class StepReport:
     ok: bool
     travel_mm: float
     message: str = ""
+    contacts: int = 0  # unintended contacts of the arm or the carried body (simulator)
 
 
 class World(Protocol):

@@ -11,8 +11,10 @@
 
   Everything of the arm is in the default class "arm" (childclass of the base) so a scene that
   includes this file keeps MuJoCo's defaults for its own geoms.
-  Arm geoms do not collide (contype=0): grasping is a weld, and box-arm contacts would only
-  cost speed. Bodies carry gravcomp="1" so the position servos do not sag (36 mm seen without);
+  Arm geoms collide with the scene (contype=2 conaffinity=1: a scene geom's default contype=1
+  meets the arm's conaffinity) but not with each other (2 & 1 = 0 both ways), so a link that
+  passes through a neighbouring box makes a contact the executor reports (issue 19). The base
+  does not collide: it stands on the floor. Grasping is a weld, not friction. Bodies carry gravcomp="1" so the position servos do not sag (36 mm seen without);
   Pinocchio ignores the attribute.
 -->
 <mujoco model="vgp_ur5e_vacuum">
@@ -24,7 +26,7 @@
       <joint axis="0 1 0" range="-6.28319 6.28319"/>
       <position ctrlrange="-6.28319 6.28319"/>
       <!-- Group 1 so a renderer can hide the arm (vision's top view). -->
-      <geom contype="0" conaffinity="0" density="0" group="1"/>
+      <geom contype="2" conaffinity="1" density="0" group="1"/>
       <!-- Menagerie's servo gains and torque limits (UR's published joint torques). -->
       <default class="size3">
         <joint armature="0.1" damping="200"/>
@@ -57,7 +59,8 @@
   <worldbody>
     <body name="base" childclass="arm">
       <inertial mass="4.0" pos="0 0 0" diaginertia="0.00443333156 0.00443333156 0.0072"/>
-      <geom type="cylinder" size="0.075 0.045" pos="0 0 0.045" material="black"/>
+      <geom type="cylinder" size="0.075 0.045" pos="0 0 0.045" material="black"
+          contype="0" conaffinity="0"/>
       <body name="shoulder_link" pos="0 0 0.163" gravcomp="1">
         <inertial mass="3.7" pos="0 0 0" diaginertia="0.0102675 0.0102675 0.00666"/>
         <joint name="shoulder_pan_joint" class="size3" axis="0 0 1"/>
