@@ -247,11 +247,16 @@ def test_deck_slots_are_one_cell_wide_without_large_containers(port: PortScenari
     brp = brp_scenario([[3, 7, 1], [2, 6, 5], [8, 9, 4]], "data3-3-1")
     lay = PortLayout.for_scenario(brp)
     assert lay.slot_cells == 1 and lay.ship_slots == 9
-    ys = [lay.slot_xy(k)[1] for k in range(lay.ship_slots)]
-    assert np.diff(ys) == pytest.approx([-brp.cell_size] * 8)  # neighbours, one cell apart
+    # Nothing starts on the ship, so slots stack max_height (5) high: two deck positions.
+    assert lay.deck_tiers == brp.max_height == 5 and lay.deck_positions == 2
+    ys = [lay.slot_xy(k)[1] for k in range(0, lay.ship_slots, lay.deck_tiers)]
+    assert np.diff(ys) == pytest.approx([-brp.cell_size])  # neighbours, one cell apart
+    zs = [lay.slot_centre(k)[2] for k in range(lay.deck_tiers)]
+    assert np.diff(zs) == pytest.approx([brp.cell_size] * 4)  # one tier apart
     for k in range(lay.ship_slots):
         assert lay.slot_at(lay.slot_centre(k)) == k
     assert PortLayout.for_scenario(port).slot_cells == 2  # port has the large L
+    assert PortLayout.for_scenario(port).deck_tiers == 1  # S is taken from the ship
 
 
 def test_brp_instance_executes_to_the_goal(tmp_path: Path) -> None:

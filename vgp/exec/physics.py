@@ -35,6 +35,7 @@ from vgp.exec.robot import (
     GRIPPER_BODY,
     JOINT_NAMES,
     TCP_FRAME,
+    TOOL_LENGTH_M,
     ArmModel,
     FloatArray,
     JointLimits,
@@ -178,6 +179,7 @@ class ArmSimulation:
         self._geom_body = np.array(m.geom_bodyid)
         self._target: int | None = None  # body the step picks or places
         self._support: frozenset[int] = frozenset()  # what the carried body stood on
+        self._destination: frozenset[int] = frozenset()  # what it is being lowered onto
         self._contacts: dict[tuple[int, int], list[float]] = {}  # (watched, other) body/geom
         self._force = np.zeros(6)
         # Contact-count sensors (vgp.exec.robot.add_contact_sensors): -1 when a scene has none,
@@ -187,7 +189,8 @@ class ArmSimulation:
         mujoco.mj_kinematics(m, self.data)
         base = m.body(BASE_BODY).id
         self.arm = ArmModel(world_to_base=se3_from_pos_quat(self.data.xpos[base],
-                                                            self.data.xquat[base]))
+                                                            self.data.xquat[base]),
+                            tool_extension_m=float(m.site_pos[self._tcp][2]) - TOOL_LENGTH_M)
         self.limits: JointLimits = self._servo_limits()
         self.drift_rate_rad_s = np.zeros(len(JOINT_NAMES))  # joint-offset drift, see set_drift
         self.held: Held | None = None
@@ -268,6 +271,12 @@ class ArmSimulation:
         picks or places) and the body it holds."""
         self._contacts.clear()
         self._target = self._body_id[target] if target is not None else None
+        self._destination = frozenset()
+        self._update_watch()
+
+    def allow_destination(self, support: frozenset[int]) -> None:
+        """The carried body may also touch ``support``: what it is being lowered onto."""
+        self._destination = support
         self._update_watch()
 
     def _body_label(self, body: int, geom: int) -> str:
@@ -298,7 +307,7 @@ class ArmSimulation:
                 self._ok_arm[b] = True
         if held is not None:
             self._watched[held] = True
-            self._ok_held[list(self._support)] = True
+            self._ok_held[list(self._support | self._destination)] = True
         self._held_id = -1 if held is None else held
         # Sensor addresses read each step: the arm's and the held body's contact counts.
         adr = [self._arm_sensor] + ([self._sensor_adr[self.held.body.name]]
@@ -340,13 +349,20 @@ class ArmSimulation:
         m.geom_contype[start : start + n] = 4 if held else 1
 
     def _support_of(self, body: Graspable) -> frozenset[int]:
-        """What ``body`` stands on: the bodies whose top meets its bottom under it, or the
-        world (floor, board, deck) when none does."""
-        p = self.body_position(body.name)
-        hx, hy, hz = body.half_m
+        """What ``body`` stands on (see :meth:`support_at`)."""
+        return self.support_at(self.body_position(body.name).tolist(), body.half_m, body.name)
+
+    def support_at(
+        self, centre: Sequence[float], half: Sequence[float], exclude: str
+    ) -> frozenset[int]:
+        """What a box of ``half`` extents centred at ``centre`` stands on: the bodies (but
+        ``exclude``) whose top meets its bottom under it, or the world (floor, board, deck)
+        when none does."""
+        p = [float(v) for v in centre]
+        hx, hy, hz = (float(v) for v in half)
         under = set()
         for other in self.bodies:
-            if other.name == body.name:
+            if other.name == exclude:
                 continue
             q = self.body_position(other.name)
             gx, gy, gz = other.half_m

@@ -17,7 +17,13 @@ import cv2
 import mujoco
 import numpy as np
 
-from vgp.exec.robot import ARM_XML, GRIPPER_BODY, add_contact_sensors
+from vgp.exec.robot import (
+    ARM_XML,
+    BASE_BODY,
+    GRIPPER_BODY,
+    add_contact_sensors,
+    lengthen_tool,
+)
 from vgp.exec.scene import (
     MAX_RENDER_PX,
     PERSPECTIVE_CAMERA,
@@ -130,7 +136,7 @@ def port_top_camera_height(layout: PortLayout, margin: float = TOP_CAMERA_MARGIN
     camera error ``TOP_CAMERA_TOLERANCE`` (:func:`vgp.world.layout.framing_distance`)."""
     x0, x1, y0, y1 = layout.extent_xy()
     half = max(x1 - x0, y1 - y0) / 2
-    top_m = layout.z_bottom(max(layout.max_height, layout.ship_at.tier) + 1)
+    top_m = layout.z_bottom(layout.top_tier + 1)
     return top_m + framing_distance(half, PORT_TOP_FOVY_DEG, margin)
 
 
@@ -154,6 +160,14 @@ def build_port_scene(
                          f"{lay.ship_slots} deck slots")
     spec = mujoco.MjSpec.from_file(str(ARM_XML))
     spec.modelname = "vgp_port"
+    lengthen_tool(spec, lay.tool_extension_m())
+    pedestal = lay.base_height_m()
+    if pedestal > 0:
+        spec.body(BASE_BODY).pos = [0.0, 0.0, pedestal]
+        # In the arm's geom group, so the top view that hides the arm hides it too.
+        spec.worldbody.add_geom(name="pedestal", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                                size=[0.08, pedestal / 2], pos=[0.0, 0.0, pedestal / 2],
+                                rgba=[0.2, 0.2, 0.2, 1], contype=0, conaffinity=0, group=1)
     spec.option.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
     spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
     spec.visual.global_.offwidth = MAX_RENDER_PX
@@ -184,7 +198,7 @@ def build_port_scene(
                    size=[lay.depth * p / 2, lay.width * p / 2, 0.01],
                    pos=[cx, cy, lay.floor_z_m], material="port_floor")
     deck = np.ascontiguousarray(
-        _deck_image(lay.ship_slots, slot_cells=lay.slot_cells).transpose(1, 0, 2))
+        _deck_image(lay.deck_positions, slot_cells=lay.slot_cells).transpose(1, 0, 2))
     dx0, dx1, dy0, dy1 = lay.deck_xy()
     deck_half_y = (dy1 - dy0) / 2
     _add_texture(spec, "ship_deck", deck, cube=False)

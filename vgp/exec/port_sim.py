@@ -191,6 +191,8 @@ class PortSimulation(ArmSimulation):
         wps, src, dst, slot = self.move_waypoints(move)
         paths = self.plan_paths(wps, step_label(index, action))
         c = move.container
+        info = self._by_container[c.name]
+        self.allow_destination(self.support_at(dst, info.half_m, info.name))
         src_name, dst_name = _where(move.source), _where(move.destination)
         released = False
         for k, (wp, path) in enumerate(zip(wps, paths, strict=True)):

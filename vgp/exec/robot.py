@@ -36,7 +36,25 @@ ELBOW_FRAME = "forearm_link"
 WRIST_FRAMES = ("wrist_1_link", "wrist_2_link", "wrist_3_link", "gripper")
 
 FloatArray = NDArray[np.float64]
+TOOL_LENGTH_M = 0.1  # arm.xml: the gripper body's face to the tcp, before any lengthening
+TOOL_STEM, TOOL_CUP = "tool_stem", "tool_cup"
 ARM_CONTACTS_SENSOR = "contacts_arm"  # how many contacts the arm's links have
+
+
+def lengthen_tool(spec: mujoco.MjSpec, extension_m: float) -> None:
+    """Lengthen the suction tool's slim stem by ``extension_m``: the cup and the tcp move
+    out along the tool axis, so the wide parts (the gripper's adapter, the wrist) stay above
+    neighbouring stacks when the cup reaches down between them. :class:`ArmModel` reads the
+    extension back from a compiled model (``extension_m`` argument)."""
+    if extension_m < 0:
+        raise ValueError("the tool can only be lengthened")
+    if extension_m == 0:
+        return
+    stem, cup = spec.geom(TOOL_STEM), spec.geom(TOOL_CUP)
+    stem.size[1] += extension_m / 2
+    stem.pos[2] += extension_m / 2
+    cup.pos[2] += extension_m
+    spec.site(TCP_FRAME).pos[2] += extension_m
 
 
 def contacts_sensor(body: str) -> str:
@@ -94,14 +112,26 @@ def se3_from_pos_quat(pos: FloatArray, quat_wxyz: FloatArray) -> pin.SE3:
 class ArmModel:
     """Pinocchio model of the arm with world-frame forward kinematics of the tool."""
 
-    def __init__(self, xml_path: Path = ARM_XML, world_to_base: pin.SE3 | None = None) -> None:
+    def __init__(
+        self,
+        xml_path: Path = ARM_XML,
+        world_to_base: pin.SE3 | None = None,
+        tool_extension_m: float = 0.0,
+    ) -> None:
         self.xml_path = Path(xml_path)
         self.model = pin.buildModelFromMJCF(str(self.xml_path))
+        self.tool_extension_m = float(tool_extension_m)
         self.data = self.model.createData()
         names = tuple(self.model.names[1:])
         if names != JOINT_NAMES:
             raise ValueError(f"{self.xml_path}: expected joints {JOINT_NAMES}, found {names}")
         self.tcp_id = self._frame_id(TCP_FRAME)
+        if self.tool_extension_m:  # as lengthen_tool does to the MuJoCo model
+            frame = self.model.frames[self.tcp_id]
+            frame.placement = frame.placement * pin.SE3(
+                np.eye(3), np.array([0.0, 0.0, self.tool_extension_m]))
+            self.model.frames[self.tcp_id] = frame
+            self.data = self.model.createData()
         self.shoulder_id = self._frame_id(SHOULDER_FRAME)
         self.elbow_id = self._frame_id(ELBOW_FRAME)
         self.wrist_ids = tuple(self._frame_id(n) for n in WRIST_FRAMES)
@@ -149,12 +179,13 @@ class ArmModel:
     def posture_problem(self, q: FloatArray, min_height_m: float = 0.02) -> str | None:
         """Why ``q`` is not a usable posture (elbow down, wrist in the table), or None.
 
-        Arm links do not collide in simulation, so IK must refuse postures a real arm could not
-        take; heights are measured in the base frame (the table top is the base's plane).
+        IK must refuse postures a real arm could not take (its links do not collide with
+        themselves in simulation); heights are world z, the table top's plane, so a base on
+        a pedestal still keeps its wrist above the table.
         """
         pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
         oMf = self.data.oMf
-        to_base = self._pin_to_base.inverse()
+        to_base = self.world_to_pin
         elbow_z = (to_base * oMf[self.elbow_id]).translation[2]
         shoulder_z = (to_base * oMf[self.shoulder_id]).translation[2]
         if elbow_z < shoulder_z:

@@ -37,6 +37,11 @@ from vgp.world.camera import GridGeometry
 
 FOOTPRINT_FRACTION = 0.8  # container footprint per cell, so stacks keep a gap between them
 NEAREST_ROW_M = 0.32  # the row nearest to the base: comfortably outside its footprint
+# The arm's suction tool (vgp/exec/assets/arm.xml): the slim stem and the cup reach this far
+# below the gripper's adapter (30 mm in radius, the next stack's face is 30 mm from the tool
+# axis at 50 mm cells of 40 mm containers); every wider part of the arm is higher still.
+TOOL_SLIM_M = 0.06
+TOOL_CLEARANCE_M = 0.02  # adapter above the tallest neighbour at the deepest reach
 _DIGITS_RE = re.compile(r"(\d+)")
 #: The 12 letters, black and white by turns, in the order free labels are handed out.
 LABEL_ORDER: tuple[str, ...] = tuple(
@@ -84,6 +89,9 @@ class PortLayout:
     y1_m: float  # y of column 1
     floor_z_m: float = 0.001  # just above the table top, which is drawn at z = 0
     slot_cells: int = 2  # deck slot width in cells: 2 fits a large container
+    # Slots stacked per deck position: 1, or max_height when nothing is ever taken from the
+    # ship (the BRP: 36 retrievals in a row of slots reach 0.9 m sideways, out of reach).
+    deck_tiers: int = 1
 
     @classmethod
     def for_scenario(cls, scenario: PortScenario, ship_slots: int | None = None) -> PortLayout:
@@ -99,8 +107,11 @@ class PortLayout:
         x0 = NEAREST_ROW_M - nearest_bay * s.cell_size
         y1 = (s.width - 1) / 2 * s.cell_size
         slot_cells = 2 if any(c.size is Size.LARGE for c in s.containers) else 1
+        # Stacking on the deck only when no container starts there: one taken from the ship
+        # must not lie under another.
+        tiers = 1 if s.initial.ship or slot_cells > 1 else s.max_height
         return cls(s.depth, s.width, s.max_height, s.cell_size, s.ship_at, max(1, slots), x0, y1,
-                   slot_cells=slot_cells)
+                   slot_cells=slot_cells, deck_tiers=tiers)
 
     # ---- sizes -----------------------------------------------------------------------------
 
@@ -137,13 +148,24 @@ class PortLayout:
         two columns for two-cell slots)."""
         if not 0 <= slot < self.ship_slots:
             raise ValueError(f"ship slot {slot} does not exist (0..{self.ship_slots - 1})")
-        k = self.slot_cells
-        column = self.ship_at.column + (k - 1) / 2 + k * (slot - (self.ship_slots - 1) / 2)
+        k, pos = self.slot_cells, slot // self.deck_tiers
+        column = self.ship_at.column + (k - 1) / 2 + k * (pos - (self.deck_positions - 1) / 2)
         return self.x_of(self.ship_at.bay), self.y_of(column)
 
     def slot_centre(self, slot: int) -> tuple[float, float, float]:
         x, y = self.slot_xy(slot)
-        return x, y, self.z_bottom(self.ship_at.tier) + self.box_height_m / 2
+        tier = self.ship_at.tier + slot % self.deck_tiers
+        return x, y, self.z_bottom(tier) + self.box_height_m / 2
+
+    @property
+    def deck_positions(self) -> int:
+        """Slot positions along the deck (each holds ``deck_tiers`` slots, bottom first)."""
+        return -(-self.ship_slots // self.deck_tiers)
+
+    @property
+    def top_tier(self) -> int:
+        """The highest tier a container can stand in, in the port or on the deck."""
+        return max(self.max_height, self.ship_at.tier + self.deck_tiers - 1)
 
     @property
     def slot_half_width_m(self) -> float:
@@ -155,8 +177,21 @@ class PortLayout:
 
     def safe_height_m(self, clearance_m: float) -> float:
         """Tool height for transfers: a carried container clears the tallest stack and deck."""
-        top_tier = max(self.max_height, self.ship_at.tier)
-        return self.z_bottom(top_tier + 1) + self.box_height_m + clearance_m
+        return self.z_bottom(self.top_tier + 1) + self.box_height_m + clearance_m
+
+    def tool_extension_m(self) -> float:
+        """How much the tool's slim stem must be lengthened so the cup reaches the top of a
+        tier-1 container next to a stack of ``max_height`` (or the deck) with the adapter
+        and the wrist ``TOOL_CLEARANCE_M`` above that stack (issue 19: the wrist flange
+        passed through the next stack)."""
+        depth = (self.top_tier - 1) * self.box_height_m
+        return max(0.0, depth + TOOL_CLEARANCE_M - TOOL_SLIM_M)
+
+    def base_height_m(self) -> float:
+        """The arm's base stands on a pedestal as high as the tool is lengthened: the joints
+        then take, for every tool position, the posture they take with the short tool, so
+        the longer tool costs no reach."""
+        return self.tool_extension_m()
 
     def port_centre_xy(self) -> tuple[float, float]:
         return self.x_of((1 + self.depth) / 2), self.y_of((1 + self.width) / 2)
@@ -171,7 +206,7 @@ class PortLayout:
         """(x_min, x_max, y_min, y_max) [m] of the ship's deck: its row of slots."""
         sx = self.x_of(self.ship_at.bay)
         sy = (self.slot_xy(0)[1] + self.slot_xy(self.ship_slots - 1)[1]) / 2
-        half_y = self.ship_slots * self.slot_half_width_m
+        half_y = self.deck_positions * self.slot_half_width_m
         return sx - self.pitch_m / 2, sx + self.pitch_m / 2, sy - half_y, sy + half_y
 
     def extent_xy(self) -> tuple[float, float, float, float]:
@@ -202,14 +237,17 @@ class PortLayout:
                 and anchor.column >= 1 and last <= self.width)
 
     def slot_at(self, centre_m: Sequence[float]) -> int | None:
-        """The ship slot whose footprint holds the point ``centre_m`` (x, y), if any."""
+        """The ship slot whose footprint holds the point ``centre_m`` (x, y; with z, the slot
+        of that tier in a stacked deck position, else its bottom slot), if any."""
         x, y = float(centre_m[0]), float(centre_m[1])
-        for k in range(self.ship_slots):
+        for k in range(0, self.ship_slots, self.deck_tiers):
             sx, sy = self.slot_xy(k)
             if abs(x - sx) < self.pitch_m / 2 and abs(y - sy) < self.slot_half_width_m:
-                return k
+                if len(centre_m) < 3:
+                    return k
+                tier = round((float(centre_m[2]) - self.slot_centre(k)[2]) / self.pitch_m)
+                return min(k + max(0, tier), self.ship_slots - 1, k + self.deck_tiers - 1)
         return None
-
 
 def port_geometry(layout: PortLayout) -> GridGeometry:
     """The port floor as a grid: row 0 is the far bay (``depth``), row ``depth - 1`` bay 1;

@@ -94,8 +94,12 @@
                   <body name="gripper" pos="0 0.1 0" quat="-1 1 0 0" gravcomp="1">
                     <inertial mass="0.25" pos="0 0 0.04" diaginertia="0.0002 0.0002 0.0001"/>
                     <geom type="cylinder" size="0.03 0.02" pos="0 0 0.02" material="black"/>
-                    <geom type="cylinder" size="0.008 0.025" pos="0 0 0.065" material="linkgray"/>
-                    <geom type="cylinder" size="0.016 0.005" pos="0 0 0.095" material="cup"/>
+                    <!-- The stem, the cup and the tcp move out together when a scene
+                         lengthens the tool (vgp.exec.robot.lengthen_tool). -->
+                    <geom name="tool_stem" type="cylinder" size="0.008 0.025" pos="0 0 0.065"
+                        material="linkgray"/>
+                    <geom name="tool_cup" type="cylinder" size="0.016 0.005" pos="0 0 0.095"
+                        material="cup"/>
                     <site name="tcp" pos="0 0 0.1" size="0.004" rgba="1 0 0 1" group="4"/>
                   </body>
                 </body>
