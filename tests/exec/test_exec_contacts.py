@@ -67,3 +67,20 @@ def test_support_is_what_the_body_stands_on(port: PortScenario) -> None:
     assert sim._support_of(by["A"]) == {0}  # the floor, a world geom
     assert port.container("L").size is Size.LARGE and Cell(1, 2, 1) == port.initial.positions["L"]
     sim.close()
+
+
+def test_a_path_through_a_neighbour_is_refused_before_the_arm_moves(port: PortScenario) -> None:
+    sim = PortSimulation(port)
+    info = next(c for c in sim.containers if c.container == "L")
+    x, y, z = (float(v) for v in sim.container_position("L"))
+    sim.begin_step(None)
+    wps = [Waypoint("above L", (x, y, z + 0.1)), Waypoint("into L", (x, y, z))]
+    paths = sim.plan_paths(wps, "test")
+    q0 = sim.measured_q()
+    clash = sim.path_clash(wps, paths)
+    assert clash.startswith("into L: ") and info.name in clash and "would pass" in clash
+    assert np.array_equal(sim.measured_q(), q0)  # the probe moved nothing
+    assert sim.path_clash(wps[:1], paths[:1]) == ""  # above L: clear
+    sim.begin_step(info.name)  # L is the step's target: the arm may touch it
+    assert info.name not in sim.path_clash(wps, paths)
+    sim.close()

@@ -16,6 +16,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: headless rendering
 
+import copy
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -46,6 +47,7 @@ from vgp.exec.robot import (
 ARM_GEOM_GROUP = 1  # arm.xml puts every arm geom in group 1
 _CHECK_EVERY = 50  # physics steps between stability checks
 SERVO_TORQUE_SHARE = 0.8  # of a joint's torque limit that damping may take at full speed
+PROBE_CLEARANCE_M = 0.003  # a planned path must keep the arm this far from what it may not touch
 
 
 class RenderError(VgpError):
@@ -186,6 +188,11 @@ class ArmSimulation:
         # and then every step with a contact is scanned.
         self._sensor_adr = {name: self._sensor(contacts_sensor(name)) for name in self._body_id}
         self._arm_sensor = self._sensor(ARM_CONTACTS_SENSOR)
+        # The path probe: a model copy whose arm geoms report contacts PROBE_CLEARANCE_M early.
+        self._probe_model = copy.copy(m)
+        arm_geoms = self._arm_body[self._geom_body]
+        self._probe_model.geom_margin[arm_geoms] = PROBE_CLEARANCE_M
+        self._probe = mujoco.MjData(self._probe_model)
         mujoco.mj_kinematics(m, self.data)
         base = m.body(BASE_BODY).id
         self.arm = ArmModel(world_to_base=se3_from_pos_quat(self.data.xpos[base],
@@ -255,7 +262,7 @@ class ArmSimulation:
         """A step's result: ok when nothing went wrong, tool error against ``target``."""
         err = (float(np.linalg.norm(self.tcp_position() - np.asarray(target)))
                if target is not None else 0.0)
-        contacts = self.step_contacts()
+        contacts = self.step_contacts() if not self.diverged else ()  # NaN after divergence
         if contacts:
             problems = [*problems, (Failure.CONTACT, "; ".join(c.describe() for c in contacts))]
         return StepResult(
@@ -347,6 +354,37 @@ class ArmSimulation:
         m, b = self.model, self._body_id[name]
         start, n = int(m.body_geomadr[b]), int(m.body_geomnum[b])
         m.geom_contype[start : start + n] = 4 if held else 1
+
+    def path_clash(self, waypoints: Sequence[Waypoint], paths: Sequence[FloatArray]) -> str:
+        """Where the planned joint ``paths`` (one per waypoint) would bring an arm link within
+        ``PROBE_CLEARANCE_M`` of a body it may not touch (the scene as it is now, the arm's
+        knots posed kinematically on a model copy), as a message; empty when clear."""
+        pm, pd, d = self._probe_model, self._probe, self.data
+        pd.qpos[:] = d.qpos
+        offset = self.joint_offset()
+        for wp, path in zip(waypoints, paths, strict=True):
+            for q in path[1:]:
+                pd.qpos[self._qadr] = q + offset
+                mujoco.mj_kinematics(pm, pd)
+                mujoco.mj_collision(pm, pd)
+                if not pd.ncon:
+                    continue
+                geoms = pd.contact.geom
+                b = self._geom_body[geoms]
+                arm = self._arm_body[b]
+                bad = np.flatnonzero((arm[:, 0] & ~self._ok_arm[b[:, 1]])
+                                     | (arm[:, 1] & ~self._ok_arm[b[:, 0]]))
+                if bad.size:
+                    i = int(bad[np.argmin(pd.contact.dist[bad])])
+                    (g1, g2), (b1, b2) = geoms[i], b[i]
+                    if not arm[i, 0]:
+                        g1, g2, b1, b2 = g2, g1, b2, b1
+                    gap = 1000 * float(pd.contact.dist[i])
+                    how = f"{-gap:.1f} mm into" if gap < 0 else f"within {gap:.1f} mm of"
+                    return (f"{wp.label}: {self.model.body(int(b1)).name} would pass "
+                            f"{how} {self._body_label(int(b2), int(g2))} (clearance "
+                            f"{1000 * PROBE_CLEARANCE_M:.0f} mm)")
+        return ""
 
     def _support_of(self, body: Graspable) -> frozenset[int]:
         """What ``body`` stands on (see :meth:`support_at`)."""

@@ -111,12 +111,25 @@ class PortSimulation(ArmSimulation):
                 return k
         raise ValueError(f"no free deck slot on the ship (all {len(slots)} taken)")
 
+    def transfer_height_m(self) -> float:
+        """Tool height for a transfer from the stacks as they stand: the carried container's
+        bottom ``clearance_m`` above the highest top in the port and on the deck (never above
+        the layout's height for max-height stacks, which the plan check solved IK for)."""
+        held = self.held.body.name if self.held is not None else None
+        top = max([self.layout.deck_top_m, self.layout.floor_z_m]
+                  + [float(self.body_position(c.name)[2]) + c.half_m[2]
+                     for c in self.containers if c.name != held])
+        mo = self.options.motion
+        return min(top + self.layout.box_height_m + mo.clearance_m,
+                   self.layout.safe_height_m(mo.clearance_m))
+
     def move_waypoints(
-        self, move: PortMove, slots: Sequence[str | None] | None = None
+        self, move: PortMove, slots: Sequence[str | None] | None = None, actual: bool = True
     ) -> tuple[list[Waypoint], Point, Point, int | None]:
         """The transfer's waypoints, the container's centre at the source and at the
         destination, and the deck slot it fills (for a move to the ship), with ``slots`` the
-        deck's occupancy (default: the current one)."""
+        deck's occupancy (default: the current one). Transfers run at the height the stacks
+        need now (``actual``) or at the layout's height for max-height stacks."""
         lay, mo = self.layout, self.options.motion
         slots = self.slots if slots is None else slots
         c = move.container
@@ -133,7 +146,7 @@ class PortSimulation(ArmSimulation):
             dst = lay.slot_centre(slot)
         else:
             dst = lay.centre(c.size, move.destination)
-        safe = lay.safe_height_m(mo.clearance_m)
+        safe = self.transfer_height_m() if actual else lay.safe_height_m(mo.clearance_m)
         yaw = mo.yaw_rad
         a, b = _where(move.source), _where(move.destination)
         if move.destination is None:
@@ -160,7 +173,7 @@ class PortSimulation(ArmSimulation):
             move = port_move(self.scenario, action.name, action.args)
             if not move.moves:
                 continue
-            wps, _, _, slot = self.move_waypoints(move, slots)
+            wps, _, _, slot = self.move_waypoints(move, slots, actual=False)
             paths = joint_paths(self.arm, wps, p, q, step_label(i, action), self.options.ik)
             q, p = paths[-1][-1], wps[-1].position_m
             if move.source is None:
@@ -193,6 +206,16 @@ class PortSimulation(ArmSimulation):
         c = move.container
         info = self._by_container[c.name]
         self.allow_destination(self.support_at(dst, info.half_m, info.name))
+        # A container on top of the one to pick is the plan's problem (BLOCKED), not the
+        # path's: say so before probing the path, which would also refuse it.
+        blocked = self._blocked(c, src, picking=True)
+        if blocked:
+            problems.append((Failure.BLOCKED, blocked))
+            return result(None)
+        clash = self.path_clash(wps, paths)
+        if clash:  # refused before the arm moves
+            problems.append((Failure.UNSAFE, f"refused before moving: {clash}"))
+            return result(None)
         src_name, dst_name = _where(move.source), _where(move.destination)
         released = False
         for k, (wp, path) in enumerate(zip(wps, paths, strict=True)):

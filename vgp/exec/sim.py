@@ -142,6 +142,10 @@ class Simulation(ArmSimulation):
             problems.append((Failure.UNSTABLE, f"not run: {self.diverged}"))
             return result(None)
         wps, paths = self.step_paths(index, action)
+        clash = self.path_clash(wps, paths)
+        if clash:  # refused before the arm moves
+            problems.append((Failure.UNSAFE, f"refused before moving: {clash}"))
+            return result(None)
         carried = self.held_block
         for wp, path in zip(wps, paths, strict=True):
             self._move(path, travel)
