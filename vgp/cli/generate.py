@@ -85,5 +85,9 @@ def _port_yaml(args: argparse.Namespace) -> str:
     }
     keywords["cost"] = CostModel(keywords["cost"])
     scenario = generate_port(args.seed, **keywords)
+    # Only scenarios the simulated arm can serve: refused with the places it cannot reach.
+    from vgp.exec.reach import check_port_reachable
+
+    check_port_reachable(scenario)
     options = " ".join(f"{k}={v}" for k, v in keywords.items())
     return port_scenario_to_yaml(scenario, f"vgp generate port, seed {args.seed}: {options}")

@@ -20,6 +20,7 @@ from vgp.exec.motion import ActionLike, action_cell, check_plan_reachable
 from vgp.exec.physics import ArmSimulation, Failure, SimOptions, StepResult
 from vgp.exec.port_moves import port_move
 from vgp.exec.port_sim import PortSimulation, PortWorldState
+from vgp.exec.reach import check_port_reachable
 from vgp.exec.sim import Simulation, WorldState
 from vgp.model.mixed_pieces import MixedPiecesScenario, grid_text
 from vgp.model.port import PortScenario
@@ -212,11 +213,13 @@ def execute_port_plan(
 
     The goal is judged on the state read back from the simulator: inserted containers where
     the goal wants them, returned and retrieved ones on the ship (retrievals in their order of
-    arrival), nothing misplaced, lost or held.
+    arrival), nothing misplaced, lost or held. A scenario with places the arm cannot reach is
+    refused first (:class:`vgp.exec.reach.UnreachableScenario`, naming them).
     """
     wall0 = time.perf_counter()
     sim = PortSimulation.for_plan(scenario, plan, options)
     try:
+        check_port_reachable(scenario, sim.layout, sim.options.motion)
         sim.check_plan_reachable(plan)
         schedule = PortEvents(events, seed) if events is not None else None
         log: list[Event] = schedule.start(sim) if schedule else []

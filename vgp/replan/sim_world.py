@@ -59,6 +59,7 @@ from vgp.exec.physics import ARM_GEOM_GROUP, ArmSimulation, SimOptions
 from vgp.exec.physics import StepResult as SimStepResult
 from vgp.exec.port_moves import port_move
 from vgp.exec.port_sim import PortSimulation
+from vgp.exec.reach import check_port_reachable
 from vgp.exec.sim import Simulation
 from vgp.exec.video import Frames
 from vgp.model.mixed_pieces import (
@@ -175,6 +176,7 @@ class SimWorld:
             # deck past the arm's reach and shrink the port in the camera's view.)
             self.sim = PortSimulation(scenario, self.options.sim,
                                       PortLayout.for_scenario(scenario))
+            check_port_reachable(scenario, self.sim.layout, self.sim.options.motion)
             self._belief = scenario.initial
         else:
             self.sim = Simulation(scenario.initial, scenario.cell_size, scenario.arm,
