@@ -148,3 +148,47 @@ def test_small_port_same_seed_same_final_poses(small_port: PortScenario) -> None
     assert len(events) >= 2  # the drift and at least one knock
     assert _port_events_run(small_port, plan, 1) == (poses, events, text)
     assert _port_events_run(small_port, plan, 2)[0] != poses
+
+
+# A Caserta-like bay (50 mm cells, 40 mm containers): c1 alone at tier 1 between a five-high
+# stack and a single container; its retrieval reaches 200 mm below the next stack's top.
+DEEP_BAY = [[1], [6, 5, 4, 3, 2], [7]]
+DEEP_BAY_PLAN = parse_plan_lines([
+    "(retrieve-small c1 b1t1c1 b1t2c1 b1c1 r1 r2)",
+    "(retrieve-small c2 b1t5c2 b1t6c2 b1c2 r2 r3)",
+])
+
+
+def _deep_bay_run() -> list[tuple[bool, tuple[str, ...], str]]:
+    from vgp.model.brp import brp_scenario
+
+    rep = execute_port_plan(brp_scenario(DEEP_BAY, "deep-bay"), DEEP_BAY_PLAN)
+    return [(s.ok, tuple(f"{c.body}/{c.other}" for c in s.contacts), s.message)
+            for s in rep.steps]
+
+
+def test_no_arm_link_passes_through_a_neighbouring_container_on_a_caserta_bay() -> None:
+    """Issue 19: the wrist flange passed through the next stack in 46 of 149 Caserta
+    pick-and-places, unseen while arm geoms did not collide. Now they do, and every contact
+    of a link with another container fails the step."""
+    assert _deep_bay_run() == [(True, (), "ok"), (True, (), "ok")]
+
+
+def test_the_deep_bay_run_sees_a_link_in_the_next_stack_with_the_short_tool(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The control of the test above: with the tool's old length (no pedestal) the path
+    probe refuses the retrieval before moving; without the probe the run moves and reports
+    the wrist in the five-high stack."""
+    from vgp.exec.physics import ArmSimulation
+    from vgp.world.port_layout import PortLayout
+
+    monkeypatch.setattr(PortLayout, "tool_extension_m", lambda self: 0.0)
+    ok, contacts, message = _deep_bay_run()[0]
+    assert not ok and not contacts and message.startswith("refused before moving")
+    assert "container_c" in message
+    monkeypatch.setattr(ArmSimulation, "path_clash", lambda self, wps, paths: "")
+    ok, contacts, message = _deep_bay_run()[0]
+    assert not ok
+    assert any(pair.split("/")[0].startswith(("wrist", "gripper")) and "/container_c" in pair
+               for pair in contacts), contacts
