@@ -1,0 +1,301 @@
+"""Execution you can trust (issue 19): contacts, displaced bodies and goals with a collidable arm.
+
+Runs, with the arm's links, wrist and gripper collidable in MuJoCo and the executor watching
+every 2 ms physics step:
+
+* ``boards``: random pick-and-places (move-arm, pick, move-arm, place into an empty cell) on
+  8x8 boards of 5 cm cells with 40 blocks (``vgp.model.mixed_pieces.generate``); the
+  real-time factor without rendering is measured here (execution only);
+* ``ports``: ports from ``vgp generate port`` that pass the reachability check, planned by gps;
+* ``caserta``: Caserta bays (benchmarks/caserta, ``vgp import-brp``'s reading: one bay,
+  max height T + 2) up to 6 tiers x 6 stacks, planned by gps;
+* ``sweep``: the generator over seeds and sizes: scenarios refused (with the reason) or passed
+  by the reachability check; the passed ones that are planned and executed count IKErrors.
+
+A pick-and-place is one container transfer (a port step) or the four steps of a board move.
+Counted per pick-and-place: unintended contacts (arm or carried body with anything but the
+target and the carried body's support) deeper than 1 mm, bodies other than the step's target
+displaced by more than 5 mm or 2 deg, steps refused as unsafe, failed steps; per run: goal
+reached, read back from the simulator.
+
+    nice -n 5 .venv/bin/python bench/arm_contacts.py            # the issue's figures, ~20 min
+    .venv/bin/python bench/arm_contacts.py --quick              # a smoke run, ~2 min
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported (headless rendering)
+
+import argparse
+import math
+import random
+import tempfile
+import time
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from vgp.errors import VgpError
+from vgp.exec.executor import execute_port_plan
+from vgp.exec.ik import IKError
+from vgp.exec.physics import ArmSimulation, Failure, StepResult
+from vgp.exec.port_moves import port_move
+from vgp.exec.reach import port_reach_problems
+from vgp.exec.sim import Simulation
+from vgp.model.brp import read_caserta
+from vgp.model.mixed_pieces import cell_name, generate
+from vgp.model.plan import Action
+from vgp.model.port import PortScenario, generate_port, port_scenario_to_yaml
+from vgp.planning import PlanOptions, load, plan
+
+ROOT = Path(__file__).resolve().parents[1]
+DEEP_MM = 1.0
+MOVED_MM, TURNED_DEG = 5.0, 2.0
+
+
+@dataclass
+class Tally:
+    runs: int = 0
+    goals: int = 0
+    pick_places: int = 0
+    contacts: int = 0
+    deep: int = 0
+    deepest_mm: float = 0.0
+    displaced: int = 0
+    unsafe: int = 0
+    failed_steps: int = 0
+    sim_s: float = 0.0
+    wall_s: float = 0.0
+    notes: list[str] = field(default_factory=list)
+
+    def add_step(self, res: StepResult, displaced: list[str]) -> None:
+        self.contacts += len(res.contacts)
+        for c in res.contacts:
+            self.deepest_mm = max(self.deepest_mm, c.depth_mm)
+            if c.depth_mm > DEEP_MM:
+                self.deep += 1
+                self.notes.append(f"{res.action}: {c.describe()}")
+        self.displaced += len(displaced)
+        self.notes += [f"{res.action}: displaced {d}" for d in displaced]
+        if Failure.UNSAFE in res.failures:
+            self.unsafe += 1
+        if not res.ok:
+            self.failed_steps += 1
+            self.notes.append(f"{res.action}: {res.message[:160]}")
+
+
+def _turn_deg(a: Sequence[float], b: Sequence[float]) -> float:
+    dot = abs(float(np.dot(np.asarray(a[3:7]), np.asarray(b[3:7]))))
+    return math.degrees(2 * math.acos(min(1.0, dot)))
+
+
+def displaced_bodies(before: dict[str, tuple[float, ...]], after: dict[str, tuple[float, ...]],
+                     moved: set[str]) -> list[str]:
+    """Bodies but ``moved`` (the step's target) that moved > 5 mm or turned > 2 deg."""
+    out = []
+    for name, p in before.items():
+        if name in moved:
+            continue
+        q = after[name]
+        mm = 1000 * math.dist(p[:3], q[:3])
+        deg = _turn_deg(p, q)
+        if mm > MOVED_MM or deg > TURNED_DEG:
+            out.append(f"{name} by {mm:.1f} mm, {deg:.1f} deg")
+    return out
+
+
+class PortWatch:
+    """Observer of a port run: every step's displaced bodies and its tally."""
+
+    def __init__(self, scenario: PortScenario, tally: Tally) -> None:
+        self.scenario, self.tally = scenario, tally
+        self.poses: dict[str, tuple[float, ...]] = {}
+
+    def started(self, sim: ArmSimulation) -> None:
+        self.poses = sim.body_poses()
+
+    def stepped(self, sim: ArmSimulation, result: StepResult) -> None:
+        words = result.action.strip("()").split()
+        move = port_move(self.scenario, words[0], words[1:])
+        after = sim.body_poses()
+        if move.moves:
+            self.tally.pick_places += 1
+            target = {f"container_{move.container.name}"}
+            self.tally.add_step(result, displaced_bodies(self.poses, after, target))
+        self.poses = after
+
+
+def run_port(scenario: PortScenario, tally: Tally, time_limit: float) -> str:
+    """Plan with gps and execute; '' or why it did not run."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "s.yaml"
+        path.write_text(port_scenario_to_yaml(scenario), encoding="utf-8")
+        out = plan(load([str(path)]), PlanOptions(time_limit=time_limit))
+    if not out.solved:
+        return f"no plan ({out.status})"
+    watch = PortWatch(scenario, tally)
+    try:
+        rep = execute_port_plan(scenario, out.plan, observer=watch)
+    except IKError as e:
+        return f"IKError: {e}"
+    except VgpError as e:
+        return f"refused: {e}"
+    tally.runs += 1
+    tally.goals += rep.goal_reached
+    tally.sim_s += rep.sim_s
+    tally.wall_s += rep.wall_s
+    return ""
+
+
+def run_board(seed: int, n: int, tally: Tally) -> None:
+    """``n`` random pick-and-places on an 8x8 board with 40 blocks; the goal is every block
+    where the simulation's own bookkeeping put it."""
+    sc = generate(8, 8, 40, 6, seed=seed)
+    sim = Simulation.from_scenario(sc)
+    sim.settle(1.0)
+    rng = random.Random(seed)
+    step, ok_run = 0, True
+    expected = [list(r) for r in sim.world_state().grid]
+    wall = 0.0
+    s0 = sim.data.time
+    for _ in range(n):
+        full = [(r, c) for r, row in enumerate(expected) for c, t in enumerate(row) if t]
+        empty = [(r, c) for r, row in enumerate(expected) for c, t in enumerate(row) if not t]
+        src, dst = rng.choice(full), rng.choice(empty)
+        letter = expected[src[0]][src[1]] or ""
+        arm = sim.arm_cell or src
+        actions = [
+            Action("move-arm", (cell_name(arm), cell_name(src))),
+            Action("pick", (letter.lower(), cell_name(src))),
+            Action("move-arm", (cell_name(src), cell_name(dst))),
+            Action("place", (letter.lower(), cell_name(dst))),
+        ]
+        tally.pick_places += 1
+        for a in actions:
+            before = sim.body_poses()
+            held0 = sim.held.body.name if sim.held is not None else None
+            target = sim.block_in(src) if a.name == "pick" else None
+            t0 = time.perf_counter()
+            res = sim.execute(step, a)
+            wall += time.perf_counter() - t0
+            step += 1
+            held1 = sim.held.body.name if sim.held is not None else None
+            moved = {x for x in (held0, held1, target.name if target else None) if x}
+            tally.add_step(res, displaced_bodies(before, sim.body_poses(), moved))
+            ok_run = ok_run and res.ok
+        expected[dst[0]][dst[1]], expected[src[0]][src[1]] = letter, None
+    ws = sim.world_state()
+    tally.runs += 1
+    tally.goals += ok_run and [list(r) for r in ws.grid] == expected and not ws.misplaced
+    tally.sim_s += sim.data.time - s0
+    tally.wall_s += wall
+    sim.close()
+
+
+SWEEP_SIZES = [(d, w, h, c) for d in (1, 2, 3) for w in (3, 4, 6, 8) for h in (2, 3, 4, 5)
+               for c in (0.05, 0.08, 0.1)]
+
+
+def sweep(n: int, seed0: int) -> tuple[Counter[str], list[PortScenario], int]:
+    """``n`` generator calls over seeds and sizes: verdicts (reason kinds), the passed
+    scenarios, and how many the generator's own argument checks refused."""
+    verdicts: Counter[str] = Counter()
+    passed: list[PortScenario] = []
+    rng = random.Random(seed0)
+    bad_args = 0
+    for k in range(n):
+        d, w, h, c = rng.choice(SWEEP_SIZES)
+        in_port = rng.randint(2, min(d * w * h - 1, 3 * d * w))
+        try:
+            sc = generate_port(seed0 + k, depth=d, width=w, max_height=h, cell_size=c,
+                               in_port=in_port, on_ship=rng.randint(0, 2),
+                               large=rng.randint(0, 1), returns=rng.randint(0, 1),
+                               retrievals=rng.randint(0, 2))
+        except VgpError:
+            bad_args += 1
+            continue
+        problems = port_reach_problems(sc)
+        if not problems:
+            verdicts["passed"] += 1
+            passed.append(sc)
+            continue
+        kinds = sorted({"ship slot" if p.startswith("ship") else "port cell" for p in problems})
+        verdicts["refused: " + " and ".join(kinds) + " out of reach"] += 1
+    return verdicts, passed, bad_args
+
+
+def caserta_files(classes: Sequence[str], per_class: int) -> list[Path]:
+    out = []
+    for cls in classes:
+        files = sorted((ROOT / "benchmarks" / "caserta" / cls).glob("*.dat"),
+                       key=lambda p: int(p.stem.rsplit("-", 1)[1]))
+        out += files[:per_class]
+    return out
+
+
+def report(name: str, t: Tally) -> None:
+    rtf = t.sim_s / t.wall_s if t.wall_s else float("nan")
+    print(f"{name:<9} runs {t.runs:3d}  goal {t.goals:3d}  pick-and-places {t.pick_places:5d}  "
+          f"contacts {t.contacts:3d} (> 1 mm {t.deep:3d}, deepest {t.deepest_mm:5.1f} mm)  "
+          f"displaced {t.displaced:3d}  unsafe {t.unsafe:3d}  failed steps {t.failed_steps:3d}  "
+          f"RTF {rtf:5.1f}x")
+    for note in t.notes[:8]:
+        print(f"    {note}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="a smoke run (a few of each)")
+    ap.add_argument("--seed", type=int, default=0, help="default: 0")
+    ap.add_argument("--time-limit", type=float, default=180.0,
+                    help="gps's limit per scenario [s] (default: 180)")
+    args = ap.parse_args(argv)
+    q = args.quick
+    boards, per_board = (1, 10) if q else (7, 100)
+    classes = ["3x3", "4x4"] if q else ["3x3", "4x4", "5x4", "6x6"]
+    per_class = 1 if q else 2
+    sweep_n, ports_n = (30, 1) if q else (240, 8)
+    t_all = time.perf_counter()
+
+    print(f"sweep: {sweep_n} vgp generate port calls over {len(SWEEP_SIZES)} sizes "
+          "(depth 1-3, width 3-8, max height 2-5, cells 5/8/10 cm)")
+    verdicts, passed, bad_args = sweep(sweep_n, args.seed)
+    for v, n in verdicts.most_common():
+        print(f"    {n:4d} {v}")
+    print(f"    {bad_args:4d} refused by the generator's argument checks (counts do not add up)")
+
+    tallies = {"boards": Tally(), "ports": Tally(), "caserta": Tally()}
+    for k in range(boards):
+        run_board(args.seed + k, per_board, tallies["boards"])
+    ik_errors = 0
+    for sc in passed[:ports_n]:
+        why = run_port(sc, tallies["ports"], args.time_limit)
+        if why:
+            ik_errors += why.startswith("IKError")
+            tallies["ports"].notes.append(f"{sc.name}: {why[:160]}")
+    for f in caserta_files(classes, per_class):
+        sc = read_caserta(f)
+        why = run_port(sc, tallies["caserta"], args.time_limit)
+        if why:
+            tallies["caserta"].notes.append(f"{f.name}: {why[:160]}")
+    print(f"executed (arm collidable, contacts watched every 2 ms step); generated ports "
+          f"executed {len(passed[:ports_n])} of {len(passed)} passed, IKError in {ik_errors}")
+    total = Tally()
+    for name, t in tallies.items():
+        report(name, t)
+        for f in ("runs", "goals", "pick_places", "contacts", "deep", "displaced", "unsafe",
+                  "failed_steps"):
+            setattr(total, f, getattr(total, f) + getattr(t, f))
+        total.deepest_mm = max(total.deepest_mm, t.deepest_mm)
+    report("total", total)
+    print(f"RTF: boards' execution only, 8x8 with 40 blocks, no rendering (target >= 20x); "
+          f"wall {time.perf_counter() - t_all:.0f} s in all")
+
+
+if __name__ == "__main__":
+    main()
