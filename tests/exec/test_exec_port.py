@@ -19,6 +19,7 @@ from vgp.exec.physics import Failure
 from vgp.exec.port_moves import parse_port_cell, port_move
 from vgp.exec.port_scene import PERSPECTIVE_CAMERA, TOP_CAMERA, build_port_scene
 from vgp.exec.port_sim import PortSimulation
+from vgp.exec.reach import UnreachableScenario
 from vgp.model.plan import Action, parse_plan_lines
 from vgp.model.port import Cell, PortScenario, Size, load_port
 from vgp.model.yamlio import load_yaml
@@ -188,8 +189,14 @@ def test_unreachable_port_is_refused_before_motion(
     path.write_text(far, encoding="utf-8")
     scenario = load_port(load_yaml(path))
     plan = parse_plan_lines([str(a).replace("b1", "b9") for a in port_plan])
-    with pytest.raises(IKError, match=r"^step 0 \(relocate-large l b9t2c1"):
+    # The scenario's check names the far bays first (b7..b9 lie beyond 0.8 m) ...
+    with pytest.raises(UnreachableScenario, match=r"cannot reach \d+ place\(s\): b7c1 "):
         execute_port_plan(scenario, plan)
+    # ... and the plan's own check the first step that goes there.
+    sim = PortSimulation.for_plan(scenario, plan)
+    with pytest.raises(IKError, match=r"^step 0 \(relocate-large l b9t2c1"):
+        sim.check_plan_reachable(plan)
+    sim.close()
 
 
 def test_vacuum_loss_drops_the_container_mid_transfer(
