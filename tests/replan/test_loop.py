@@ -121,3 +121,23 @@ def test_success_is_judged_by_the_worlds_truth_when_it_has_one() -> None:
     ad = _demo()
     r = run_episode(ad, _BlindWorld(ad), Replanner(ad, "replan"), store=False)
     assert r.steps > 0 and not r.final_state_matches_goal and not r.success
+
+
+def test_contacts_the_world_reports_are_counted_in_the_json() -> None:
+    """A simulated world reports its steps' unintended contacts (issue 19); the episode's
+    JSON counts them, as ``vgp run --json`` prints it."""
+    from vgp.model.plan import Action
+    from vgp.replan.world import StepReport
+
+    ad = _demo()
+
+    class Touchy(SymbolicWorld):
+        def execute(self, index: int, action: Action) -> StepReport:
+            rep = super().execute(index, action)
+            return StepReport(rep.ok, rep.travel_mm, rep.message, 2 if index == 1 else 0)
+
+    r = run_episode(ad, Touchy(ad), Replanner(ad, "learned"))
+    assert [line.contacts for line in r.lines][:3] == [0, 2, 0]
+    assert r.to_json()["contacts"] == 2
+    plain = run_episode(ad, SymbolicWorld(ad), Replanner(ad, "learned"))
+    assert plain.to_json()["contacts"] == 0

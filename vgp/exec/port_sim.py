@@ -227,7 +227,7 @@ class PortSimulation(ArmSimulation):
                 problems.extend(self._dropped(c))
                 if self.held is None:
                     return result(wp.position_m)
-            if k in (0, 3):  # arm links do not collide: look down the way before taking it
+            if k in (0, 3):  # a covered target or destination: look down the way first
                 blocked = self._blocked(c, src if k == 0 else dst, picking=k == 0)
                 if blocked:
                     problems.append((Failure.BLOCKED, blocked))

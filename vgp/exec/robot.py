@@ -30,7 +30,7 @@ BASE_BODY = "base"
 TCP_FRAME = "tcp"  # site at the suction cup's face, +z out of the tool
 GRIPPER_BODY = "gripper"
 # Frames that must stay above the table (z = 0 at the base); the elbow must also stay above the
-# shoulder ("elbow up"), since arm links do not collide in simulation.
+# shoulder ("elbow up"), since arm links do not collide with each other in simulation.
 SHOULDER_FRAME = "upper_arm_link"
 ELBOW_FRAME = "forearm_link"
 WRIST_FRAMES = ("wrist_1_link", "wrist_2_link", "wrist_3_link", "gripper")

@@ -14,8 +14,9 @@
   Arm geoms collide with the scene (contype=2 conaffinity=1: a scene geom's default contype=1
   meets the arm's conaffinity) but not with each other (2 & 1 = 0 both ways), so a link that
   passes through a neighbouring box makes a contact the executor reports (issue 19). The base
-  does not collide: it stands on the floor. Grasping is a weld, not friction. Bodies carry gravcomp="1" so the position servos do not sag (36 mm seen without);
-  Pinocchio ignores the attribute.
+  does not collide: it stands on the floor. Grasping is a weld, not friction. Bodies carry
+  gravcomp="1" so the position servos do not sag (36 mm seen without); Pinocchio ignores the
+  attribute.
 -->
 <mujoco model="vgp_ur5e_vacuum">
   <compiler angle="radian" autolimits="true"/>
