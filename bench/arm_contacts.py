@@ -202,15 +202,17 @@ SWEEP_SIZES = [(d, w, h, c) for d in (1, 2, 3) for w in (3, 4, 6, 8) for h in (2
 
 
 def sweep(n: int, seed0: int) -> tuple[Counter[str], list[PortScenario], int]:
-    """``n`` generator calls over seeds and sizes: verdicts (reason kinds), the passed
-    scenarios, and how many the generator's own argument checks refused."""
+    """Generator calls over seeds and sizes until ``n`` scenarios were generated: verdicts
+    (reason kinds), the passed scenarios, and how many calls the generator's own argument
+    checks refused (random counts that do not add up; drawn again)."""
     verdicts: Counter[str] = Counter()
     passed: list[PortScenario] = []
     rng = random.Random(seed0)
-    bad_args = 0
-    for k in range(n):
+    bad_args, k = 0, 0
+    while sum(verdicts.values()) < n and k < 5 * n:
         d, w, h, c = rng.choice(SWEEP_SIZES)
         in_port = rng.randint(2, min(d * w * h - 1, 3 * d * w))
+        k += 1
         try:
             sc = generate_port(seed0 + k, depth=d, width=w, max_height=h, cell_size=c,
                                in_port=in_port, on_ship=rng.randint(0, 2),
@@ -226,6 +228,8 @@ def sweep(n: int, seed0: int) -> tuple[Counter[str], list[PortScenario], int]:
             continue
         kinds = sorted({"ship slot" if p.startswith("ship") else "port cell" for p in problems})
         verdicts["refused: " + " and ".join(kinds) + " out of reach"] += 1
+        if verdicts["refused: " + " and ".join(kinds) + " out of reach"] == 1:
+            print(f"    e.g. {sc.name} ({d}x{w}x{h}, {c} m cells): {problems[0]}")
     return verdicts, passed, bad_args
 
 
@@ -254,6 +258,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=0, help="default: 0")
     ap.add_argument("--time-limit", type=float, default=180.0,
                     help="gps's limit per scenario [s] (default: 180)")
+    ap.add_argument("--sweep-only", type=int, metavar="N", default=0,
+                    help="only the generator sweep, over N scenarios (default: 0, off)")
     args = ap.parse_args(argv)
     q = args.quick
     boards, per_board = (1, 10) if q else (7, 100)
@@ -262,12 +268,16 @@ def main(argv: list[str] | None = None) -> None:
     sweep_n, ports_n = (30, 1) if q else (240, 8)
     t_all = time.perf_counter()
 
-    print(f"sweep: {sweep_n} vgp generate port calls over {len(SWEEP_SIZES)} sizes "
-          "(depth 1-3, width 3-8, max height 2-5, cells 5/8/10 cm)")
+    sweep_n = args.sweep_only or sweep_n
+    print(f"sweep: {sweep_n} scenarios from vgp generate port's generator over "
+          f"{len(SWEEP_SIZES)} sizes (depth 1-3, width 3-8, max height 2-5, cells 5/8/10 cm), "
+          "each checked for reach")
     verdicts, passed, bad_args = sweep(sweep_n, args.seed)
     for v, n in verdicts.most_common():
         print(f"    {n:4d} {v}")
-    print(f"    {bad_args:4d} refused by the generator's argument checks (counts do not add up)")
+    print(f"    ({bad_args} calls refused by the generator's argument checks, drawn again)")
+    if args.sweep_only:
+        return
 
     tallies = {"boards": Tally(), "ports": Tally(), "caserta": Tally()}
     for k in range(boards):
