@@ -50,7 +50,7 @@ def test_goal_reached_after_a_scheduled_mix(policy: str, tmp_path: Path) -> None
         assert ad.goal_reached(world.state)
         assert world.events and world.events[0].moves  # the mix happened
         hit = next(line for line in lines if line.events)
-        assert hit.step == 3 and hit.dm > 0 and hit.decision is not None
+        assert hit.step == 4 and hit.dm > 0 and hit.decision is not None
         assert "mixed" in hit.text() and "->" in hit.text()
         assert sum(r.replans.values()) >= 1 and r.plan_changes > 0
         assert r.travel_mm == pytest.approx(sum(line.travel_mm for line in lines))
@@ -141,3 +141,34 @@ def test_contacts_the_world_reports_are_counted_in_the_json() -> None:
     assert r.to_json()["contacts"] == 2
     plain = run_episode(ad, SymbolicWorld(ad), Replanner(ad, "learned"))
     assert plain.to_json()["contacts"] == 0
+
+
+def test_episode_stops_at_the_deadline(monkeypatch: pytest.MonkeyPatch) -> None:
+    import time
+    import types
+
+    from vgp.replan import loop
+
+    # The loop's clock advances 1 s per reading from its reset: the deadline falls after a
+    # known number of steps whatever the machine's speed (planner calls keep the real clock).
+    clock = {"base": 0.0, "reads": 0}
+
+    def reset() -> float:
+        clock.update(base=time.monotonic(), reads=0)
+        return clock["base"]
+
+    def monotonic() -> float:
+        clock["reads"] += 1
+        return clock["base"] + clock["reads"] - 1
+
+    monkeypatch.setattr(loop, "time", types.SimpleNamespace(monotonic=monotonic))
+    ad = _demo()
+    reset()
+    full = run_episode(ad, SymbolicWorld(ad, Schedule(ad.domain)), Replanner(ad, "replan"))
+    assert full.success and full.steps > 4
+    start = reset()
+    cut = run_episode(ad, SymbolicWorld(ad, Schedule(ad.domain)), Replanner(ad, "replan"),
+                      deadline=start + 4.5)
+    # readings: the start (0), then one before each step (1, 2, 3, 4 run; 5 stops)
+    assert not cut.success and cut.steps == 4, cut.reason
+    assert cut.reason == "time limit reached after 4 steps"

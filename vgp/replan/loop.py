@@ -31,7 +31,7 @@ from vgp.replan.world import State, World
 class StepLine:
     """One step of the monitoring output."""
 
-    step: int
+    step: int  # counted from 1, as the video, the events ("before step N") and the report
     action: str
     events: list[str]
     ok: bool
@@ -43,6 +43,7 @@ class StepLine:
     decision_wall_s: float = 0.0  # measured; not in the text, which a seed must reproduce
     message: str = ""
     remaining: int = 0  # steps the plan has left after this one (after a decision: the new)
+    choice: Decision | None = field(default=None, repr=False)  # the decision, for reports
     contacts: int = 0  # unintended contacts the step reported (vgp.exec.physics.Contact)
 
     def text(self) -> str:
@@ -78,6 +79,7 @@ class EpisodeReport:
     reason: str = ""
     wall_s: float = 0.0
     planning_wall_s: float = 0.0  # every planner call of the episode on the clock
+    final_state: State | None = field(default=None, repr=False)  # as last observed
 
     def total_cost(self, weight: float) -> float:
         return total_cost(self.travel_mm, self.planning_time_s, weight)
@@ -113,10 +115,13 @@ def edit_distance(a: Sequence[str], b: Sequence[str]) -> int:
 def run_episode(
     adapter: Adapter, world: World, replanner: Replanner, *,
     max_steps: int | None = None, monitor: Callable[[StepLine], None] | None = None,
-    store: bool = True,
+    store: bool = True, deadline: float | None = None,
 ) -> EpisodeReport:
-    """Plan from the initial state, then execute and monitor until the goal (module doc)."""
+    """Plan from the initial state, then execute and monitor until the goal (module doc);
+    stop unsuccessful at ``deadline`` (``time.monotonic()``), planner calls cut to it."""
     start_wall, planned_wall = time.monotonic(), replanner.planning_wall_s
+    if deadline is not None:
+        replanner.deadline = deadline
     expected: State = adapter.initial()
     first = replanner.initial_plan(expected)
     planning = first.time_s
@@ -137,7 +142,7 @@ def run_episode(
             sum(d.decision_wall_s for d in decisions),
             dict(replans), matches, orig, done, changes,
             1.0 - changes / longest, initial_mm, lines, decisions, reason,
-            time.monotonic() - start_wall, replanner.planning_wall_s - planned_wall)
+            time.monotonic() - start_wall, replanner.planning_wall_s - planned_wall, final)
 
     if not first.solved:
         return report(False, f"no initial plan: {first.message or first.status}", 0.0, [], [],
@@ -172,6 +177,9 @@ def run_episode(
         if step >= limit:
             return report(False, f"step limit {limit} reached", travel, executed, lines,
                           decisions, observed, initial_mm)
+        if deadline is not None and time.monotonic() >= deadline:
+            return report(False, f"time limit reached after {step} steps", travel, executed,
+                          lines, decisions, observed, initial_mm)
         action = plan[i]
         events = world.disturb(step, action)
         rep = world.execute(step, action)
@@ -187,12 +195,13 @@ def run_episode(
         i += 1
         step += 1
         dm = adapter.dm(expected, observed)
-        line = StepLine(step - 1, str(action), events, rep.ok, rep.travel_mm, dm,
+        line = StepLine(step, str(action), events, rep.ok, rep.travel_mm, dm,
                         message=rep.message, remaining=len(plan) - i, contacts=rep.contacts)
         if dm > 0:
             d = replanner.decide(observed, expected, plan[i:], dm, step)
             planning += d.spent_s
             line.why, line.decision_wall_s, line.planning_s = d.why, d.decision_wall_s, d.spent_s
+            line.choice = d
             if not d.ok:
                 lines.append(line)
                 if monitor:
