@@ -19,6 +19,7 @@ from vgp.exec.physics import Failure
 from vgp.exec.port_moves import parse_port_cell, port_move
 from vgp.exec.port_scene import PERSPECTIVE_CAMERA, TOP_CAMERA, build_port_scene
 from vgp.exec.port_sim import PortSimulation
+from vgp.exec.reach import UnreachableScenario
 from vgp.model.plan import Action, parse_plan_lines
 from vgp.model.port import Cell, PortScenario, Size, load_port
 from vgp.model.yamlio import load_yaml
@@ -188,8 +189,14 @@ def test_unreachable_port_is_refused_before_motion(
     path.write_text(far, encoding="utf-8")
     scenario = load_port(load_yaml(path))
     plan = parse_plan_lines([str(a).replace("b1", "b9") for a in port_plan])
-    with pytest.raises(IKError, match=r"^step 0 \(relocate-large l b9t2c1"):
+    # The scenario's check names the far bays first (b7..b9 lie beyond 0.8 m) ...
+    with pytest.raises(UnreachableScenario, match=r"cannot reach \d+ place\(s\): b7c1 "):
         execute_port_plan(scenario, plan)
+    # ... and the plan's own check the first step that goes there.
+    sim = PortSimulation.for_plan(scenario, plan)
+    with pytest.raises(IKError, match=r"^step 0 \(relocate-large l b9t2c1"):
+        sim.check_plan_reachable(plan)
+    sim.close()
 
 
 def test_vacuum_loss_drops_the_container_mid_transfer(
@@ -247,11 +254,16 @@ def test_deck_slots_are_one_cell_wide_without_large_containers(port: PortScenari
     brp = brp_scenario([[3, 7, 1], [2, 6, 5], [8, 9, 4]], "data3-3-1")
     lay = PortLayout.for_scenario(brp)
     assert lay.slot_cells == 1 and lay.ship_slots == 9
-    ys = [lay.slot_xy(k)[1] for k in range(lay.ship_slots)]
-    assert np.diff(ys) == pytest.approx([-brp.cell_size] * 8)  # neighbours, one cell apart
+    # Nothing starts on the ship, so slots stack max_height (5) high: two deck positions.
+    assert lay.deck_tiers == brp.max_height == 5 and lay.deck_positions == 2
+    ys = [lay.slot_xy(k)[1] for k in range(0, lay.ship_slots, lay.deck_tiers)]
+    assert np.diff(ys) == pytest.approx([-brp.cell_size])  # neighbours, one cell apart
+    zs = [lay.slot_centre(k)[2] for k in range(lay.deck_tiers)]
+    assert np.diff(zs) == pytest.approx([brp.cell_size] * 4)  # one tier apart
     for k in range(lay.ship_slots):
         assert lay.slot_at(lay.slot_centre(k)) == k
     assert PortLayout.for_scenario(port).slot_cells == 2  # port has the large L
+    assert PortLayout.for_scenario(port).deck_tiers == 1  # S is taken from the ship
 
 
 def test_brp_instance_executes_to_the_goal(tmp_path: Path) -> None:

@@ -20,6 +20,7 @@ from vgp.exec.motion import ActionLike, action_cell, check_plan_reachable
 from vgp.exec.physics import ArmSimulation, Failure, SimOptions, StepResult
 from vgp.exec.port_moves import port_move
 from vgp.exec.port_sim import PortSimulation, PortWorldState
+from vgp.exec.reach import check_port_reachable
 from vgp.exec.sim import Simulation, WorldState
 from vgp.model.mixed_pieces import MixedPiecesScenario, grid_text
 from vgp.model.port import PortScenario
@@ -59,6 +60,11 @@ class ExecutionReport(Generic[S]):
     final_poses: Mapping[str, tuple[float, ...]] = field(default_factory=dict)
 
     @property
+    def contact_count(self) -> int:
+        """Unintended contacts of the arm or the carried body (one per pair and step)."""
+        return sum(len(s.contacts) for s in self.steps)
+
+    @property
     def final_text(self) -> str:
         """The final state in the scenario's own text form."""
         fs = self.final_state
@@ -73,9 +79,13 @@ class ExecutionReport(Generic[S]):
                 {"index": s.index, "action": s.action, "ok": s.ok, "message": s.message,
                  "failures": [f.value for f in s.failures],
                  "travel_mm": _num(s.travel_mm, 1), "duration_s": _num(s.duration_s, 3),
-                 "wall_s": _num(s.wall_s, 4), "tcp_error_mm": _num(s.tcp_error_mm, 2)}
+                 "wall_s": _num(s.wall_s, 4), "tcp_error_mm": _num(s.tcp_error_mm, 2),
+                 "contacts": [{"body": c.body, "other": c.other, "depth_mm": round(c.depth_mm, 2),
+                               "force_n": round(c.force_n, 2), "at_s": round(c.first_s, 3),
+                               "duration_s": round(c.duration_s, 3)} for c in s.contacts]}
                 for s in self.steps
             ],
+            "contacts": self.contact_count,
             "events": [{"before_step": e.before_step, "kind": e.kind.value,
                         "description": e.description} for e in self.events],
             "measured_travel_mm": _num(self.measured_travel_mm, 1),
@@ -206,11 +216,13 @@ def execute_port_plan(
 
     The goal is judged on the state read back from the simulator: inserted containers where
     the goal wants them, returned and retrieved ones on the ship (retrievals in their order of
-    arrival), nothing misplaced, lost or held.
+    arrival), nothing misplaced, lost or held. A scenario with places the arm cannot reach is
+    refused first (:class:`vgp.exec.reach.UnreachableScenario`, naming them).
     """
     wall0 = time.perf_counter()
     sim = PortSimulation.for_plan(scenario, plan, options)
     try:
+        check_port_reachable(scenario, sim.layout, sim.options.motion)
         sim.check_plan_reachable(plan)
         schedule = PortEvents(events, seed) if events is not None else None
         log: list[Event] = schedule.start(sim) if schedule else []

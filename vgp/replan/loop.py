@@ -44,6 +44,7 @@ class StepLine:
     message: str = ""
     remaining: int = 0  # steps the plan has left after this one (after a decision: the new)
     choice: Decision | None = field(default=None, repr=False)  # the decision, for reports
+    contacts: int = 0  # unintended contacts the step reported (vgp.exec.physics.Contact)
 
     def text(self) -> str:
         head = (f"step {self.step:3d} [{self.remaining:3d} left] {self.action:<28s} "
@@ -96,6 +97,7 @@ class EpisodeReport:
             "initial_travel_mm": round(self.initial_travel_mm, 1),
             "reason": self.reason, "wall_s": round(self.wall_s, 3),
             "monitor": [line.text() for line in self.lines],
+            "contacts": sum(line.contacts for line in self.lines),
         }
 
 
@@ -194,7 +196,7 @@ def run_episode(
         step += 1
         dm = adapter.dm(expected, observed)
         line = StepLine(step, str(action), events, rep.ok, rep.travel_mm, dm,
-                        message=rep.message, remaining=len(plan) - i)
+                        message=rep.message, remaining=len(plan) - i, contacts=rep.contacts)
         if dm > 0:
             d = replanner.decide(observed, expected, plan[i:], dm, step)
             planning += d.spent_s

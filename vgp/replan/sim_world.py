@@ -58,6 +58,7 @@ from vgp.exec.motion import action_cell
 from vgp.exec.physics import ARM_GEOM_GROUP, ArmSimulation, SimOptions
 from vgp.exec.port_moves import port_move
 from vgp.exec.port_sim import PortSimulation
+from vgp.exec.reach import check_port_reachable
 from vgp.exec.sim import Simulation
 from vgp.exec.video import Frames
 from vgp.model.mixed_pieces import (
@@ -181,6 +182,7 @@ class SimWorld:
             # deck past the arm's reach and shrink the port in the camera's view.)
             self.sim = PortSimulation(scenario, self.options.sim,
                                       PortLayout.for_scenario(scenario))
+            check_port_reachable(scenario, self.sim.layout, self.sim.options.motion)
             self._belief = scenario.initial
         else:
             self.sim = Simulation(scenario.initial, scenario.cell_size, scenario.arm,
@@ -242,7 +244,7 @@ class SimWorld:
             except ValueError as e:  # not an action of this scenario (a foreign plan)
                 report = StepReport(False, 0.0, str(e))
             else:
-                report = StepReport(res.ok, res.travel_mm, res.message)
+                report = StepReport(res.ok, res.travel_mm, res.message, len(res.contacts))
         self._predict(action, report.ok)
         self._pending = StepTiming(index, label, time.perf_counter() - t0)
         self._stepped = index + 1
