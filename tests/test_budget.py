@@ -180,10 +180,10 @@ def test_time_s_covers_loading(capsys: pytest.CaptureFixture[str],
 def test_validation_that_cannot_fit_is_the_replay_and_says_so(
         monkeypatch: pytest.MonkeyPatch) -> None:
     problem = load([str(TINY)])
-    checked = plan(problem, PlanOptions(time_limit=60.0))
+    checked = plan(problem, PlanOptions(time_limit=60.0, validator="up"))
     assert checked.extra["validated_by"] == "unified-planning"
     monkeypatch.setattr(budget, "VALIDATE_S_PER_STEP", 1e6)  # no limit leaves room for it
-    out = plan(load([str(TINY)]), PlanOptions(time_limit=60.0))
+    out = plan(load([str(TINY)]), PlanOptions(time_limit=60.0, validator="up"))
     assert out.solved and out.valid and out.extra["validated_by"] == "vgp replay"
     assert out.extra["validation"].startswith("unified-planning's estimated ")
     assert out.cost == checked.cost and out.plan == checked.plan

@@ -245,7 +245,7 @@ def test_undeclared_object_is_not_a_cut_message(capsys: pytest.CaptureFixture[st
     text = (GRIPPER / "prob01.pddl").read_text(encoding="utf-8")
     prob = write(tmp_path / "p.pddl", text.replace("ball3 ball2 ball1", "ball3 ball1"))
     msg = refused(capsys, ["solve", GRIPPER / "domain.pddl", prob], prob)
-    assert msg.endswith(": 'ball2' is not valid here") and "From" not in msg
+    assert msg.endswith(":8:17: undeclared object 'ball2' in the initial state")
 
 
 def test_ill_typed_domain_says_so_in_our_words(capsys: pytest.CaptureFixture[str],
@@ -336,20 +336,21 @@ def _mixed_pair(tmp_path: Path, domain: tuple[str, str] = ("", ""),
 
 @pytest.mark.parametrize(("domain", "problem", "blame", "says"), [
     (("", ""), ("(:metric minimize (total-cost))", "(:metric minimize total-cost)"), 1,
-     "invalid PDDL that the reader cannot locate"),
+     "only '(:metric minimize (total-cost))' is in the PDDL subset"),
     (("(:types cell letter)", "(:types cell - letter letter - cell)"), ("", ""), 0,
      "the types form a cycle"),
-    (("", ""), ("- letter", "- lettr"), 1, "undeclared name 'lettr'"),
+    (("", ""), ("- letter", "- lettr"), 1, "undeclared type 'lettr'"),
     (("(not (= ?from ?to))", "(not (= ?from))"), ("", ""), 0,
-     "invalid PDDL that the reader cannot locate"),
+     "wrong number of arguments: '=' takes 2, got 1"),
 ])
 def test_reader_internals_do_not_leak(capsys: pytest.CaptureFixture[str], tmp_path: Path,
                                       domain: tuple[str, str], problem: tuple[str, str],
                                       blame: int, says: str) -> None:
-    """The reader's own failures ('str' object has no attribute 'value', a KeyError, a
-    RecursionError on cyclic types) become a line in our words naming the file."""
+    """Inputs where unified-planning's reader failed inside itself ('str' object has no
+    attribute 'value', a KeyError, a RecursionError on cyclic types): vgp's reader gives a
+    located line in our words naming the file."""
     pair = _mixed_pair(tmp_path, domain, problem)
-    msg = refused(capsys, ["solve", *pair], pair[blame], located=False)
+    msg = refused(capsys, ["solve", *pair], pair[blame])
     assert says in msg and "object has no attribute" not in msg and "recursion" not in msg
 
 

@@ -140,6 +140,10 @@ def test_cli_lifted_says_how_it_validated(capsys: pytest.CaptureFixture[str]) ->
     assert d["cost"] == 953
     assert main(["solve", DEMO, "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
+    assert d["strategy"] == "dfs" and d["validated_by"] == "vgp replay"
+    assert d["cost"] == 953
+    assert main(["solve", DEMO, "--json", "--validate", "up"]) == 0
+    d = json.loads(capsys.readouterr().out)
     assert d["strategy"] == "dfs" and d["validated_by"] == "unified-planning"
     assert d["cost"] == 953
 

@@ -10,7 +10,7 @@ from typing import Any
 
 from vgp.cli.argtypes import positive_float, positive_int
 from vgp.cli.common import EXIT_NO_PLAN, EXIT_OK, write
-from vgp.planning.options import PLANNERS, STRATEGIES, PlanOptions
+from vgp.planning.options import PLANNERS, STRATEGIES, VALIDATORS, PlanOptions
 
 
 def options_from(args: argparse.Namespace) -> PlanOptions:
@@ -18,7 +18,8 @@ def options_from(args: argparse.Namespace) -> PlanOptions:
     rules: Any = None if args.no_rules else (Path(args.rules) if args.rules else "default")
     return PlanOptions(planner=args.planner, strategy=args.strategy, rules=rules,
                        time_limit=args.time_limit, anytime=args.anytime,
-                       anytime_budget=args.anytime_budget, trace=args.trace)
+                       anytime_budget=args.anytime_budget, trace=args.trace,
+                       validator=getattr(args, "validate", "vgp"))
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
@@ -27,7 +28,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from vgp.planning.budget import start_clock
     from vgp.planning.plan import check_fits
 
-    started = start_clock()  # the limit and time_s: all but start-up
+    # the limit and time_s: all but start-up (unified-planning's import where it is used)
+    started = start_clock(up=args.planner != "gps" or args.validate == "up")
     problem, options = load(args.inputs, args.time_limit), options_from(args)
     check_fits(problem, options, started)
     out = plan(problem, options, started=started)
@@ -56,7 +58,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
 def add_parser(sub: Any) -> None:
     s = sub.add_parser("solve", help="plan for a scenario or a PDDL domain and problem",
                        description="Plan for SCENARIO.yaml, or DOMAIN.pddl PROBLEM.pddl; the plan "
-                       "is validated by unified-planning before it is printed (IPC form); "
+                       "is validated before it is printed (IPC form; --validate says by whom); "
                        "lifted plans (large boards) by vgp's replay of every action.")
     s.add_argument("inputs", nargs="+", metavar="FILE",
                    help="SCENARIO.yaml, or DOMAIN.pddl PROBLEM.pddl")
@@ -95,6 +97,11 @@ def add_parser(sub: Any) -> None:
                    help="gps: --anytime that stops after N plan rewrites (no weighted A*; "
                    "the branch and bound: N expansions), so the plan does not depend on "
                    "the machine's load when the time limit is not reached first")
+    s.add_argument("--validate", choices=VALIDATORS, default="vgp",
+                   help="who checks the plan before it is printed: vgp (replay of every "
+                   "action on the task, differentially tested against unified-planning's "
+                   "validator) or up (unified-planning's validator, where its estimate fits "
+                   "in the time left; JSON: validated_by) (default: vgp)")
     s.add_argument("-o", "--output", metavar="PLAN", help="write the plan to PLAN")
     s.add_argument("--json", action="store_true",
                    help="print one JSON object (time_s: the whole command's seconds after "

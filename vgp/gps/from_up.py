@@ -80,7 +80,7 @@ def _operator(action: Any, cost_expr: Any, default_cost: int) -> Operator:
     if cost_expr is None:
         cost = default_cost
     elif cost_expr.is_int_constant() or cost_expr.is_real_constant():
-        cost = _integral_cost(float(cost_expr.constant_value()), f"action {action.name}")
+        cost = integral_cost(float(cost_expr.constant_value()), f"action {action.name}")
     elif cost_expr.is_fluent_exp():
         cost = _pattern(cost_expr)
     else:
@@ -94,7 +94,7 @@ def _operator(action: Any, cost_expr: Any, default_cost: int) -> Operator:
     )
 
 
-def _integral_cost(value: float, what: str) -> int:
+def integral_cost(value: float, what: str) -> int:
     """The engine adds costs as integers: a fractional one is refused, not rounded (a PDDL
     ``number`` is real-typed, so integral values of a real type are taken)."""
     if not value.is_integer():
@@ -163,7 +163,7 @@ def task_from_up(problem: Any) -> Task:
     cost_functions = {op.cost[0] for op in operators if not isinstance(op.cost, int)}
     for (fname, args), value in functions.items():
         if fname in cost_functions:
-            _integral_cost(value, f"{fname}{args}")
+            integral_cost(value, f"{fname}{args}")
     goal: list[Atom] = []
     goal_neg: list[Atom] = []
     for g in problem.goals:

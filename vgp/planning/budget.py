@@ -46,12 +46,13 @@ VALIDATE_S_PER_STEP = 6e-3
 VALIDATE_SHARE = 0.5
 
 
-def start_clock() -> float:
-    """Import what every planning command needs, then return the clock's start
-    (``time.monotonic()``): start-up is not the input's time."""
-    from vgp.pddl import quiet_up
+def start_clock(up: bool = False) -> float:
+    """Import what the command needs (unified-planning only where it will be used: ``up``),
+    then return the clock's start (``time.monotonic()``): start-up is not the input's time."""
+    if up:
+        from vgp.pddl import quiet_up
 
-    quiet_up()
+        quiet_up()
     return time.monotonic()
 
 

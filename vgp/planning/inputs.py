@@ -11,12 +11,14 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from vgp.errors import InputError, PlanningError
+from vgp.gps.from_pddl import domain_task as read_domain_task
+from vgp.gps.from_pddl import load_pddl
 from vgp.gps.from_up import task_from_up
 from vgp.gps.task import Task
 from vgp.model.plan import Action
 from vgp.model.problem import ProblemData
 from vgp.model.yamlio import YamlDoc, load_yaml
-from vgp.pddl import parse_domain, parse_problem, parse_problem_text, read_pddl
+from vgp.pddl import parse_problem, parse_problem_text, read_pddl
 from vgp.planning import budget
 
 DOMAINS_DIR = Path(__file__).resolve().parent.parent.parent / "domains"
@@ -73,7 +75,7 @@ def domain_file(name: str) -> Path:
 def domain_task(domain_path: Path) -> Task:
     """The domain's operators and types as an object-less task, read and checked once per
     process (scenarios, replanning and every later call of the same domain share it)."""
-    return task_from_up(parse_domain(domain_path))
+    return read_domain_task(domain_path)
 
 
 def task_from_data(domain_path: Path, data: ProblemData) -> Task:
@@ -114,12 +116,17 @@ class Problem:
 
     @property
     def read_by_up(self) -> bool:
-        """Whether unified-planning's problem is already read (PDDL inputs)."""
-        return self._up is not None
+        """Whether unified-planning reads this problem from files (PDDL inputs) rather than
+        from text written for it (scenarios)."""
+        return self._up is not None or self.problem_path is not None
 
     def up_problem(self) -> Any:
-        """The full unified-planning problem (parsed from PDDL text when built from data)."""
+        """The full unified-planning problem, read when first asked for (Fast Downward,
+        ``--validate up``): vgp's own reader made the task."""
         if self._up is None:
+            if self.problem_path is not None and self.domain_path is not None:
+                self._up = parse_problem(self.domain_path, self.problem_path)
+                return self._up
             if self.data is None or self.domain_path is None:
                 raise PlanningError("no unified-planning problem for this input")
             self._up = _parse_text(self.domain_path, self.data.to_pddl())
@@ -130,7 +137,7 @@ class Problem:
         to the entries the plan's costs use: a board's full distance table is quadratic in its
         cells and reading it would dominate (8 s for 8x8), while every precondition, effect and
         goal is still checked in full."""
-        if self._up is not None or self.data is None or self.domain_path is None:
+        if self.read_by_up or self.data is None or self.domain_path is None:
             return self.up_problem()
         used = _cost_keys(self.task, plan)
         data = ProblemData(
@@ -169,9 +176,8 @@ def load(inputs: list[str] | list[Path], time_limit: float | None = None) -> Pro
         return load_scenario_problem(sc, time_limit)
     if len(inputs) == 2:
         budget.check_pddl_files([Path(p) for p in inputs], time_limit)
-        up = parse_problem(inputs[0], inputs[1])
-        task = task_from_up(up)
-        return Problem(Path(inputs[0]), task, problem_path=Path(inputs[1]), _up=up)
+        task = load_pddl(inputs[0], inputs[1])
+        return Problem(Path(inputs[0]), task, problem_path=Path(inputs[1]))
     raise InputError("give a scenario file, or a domain and a problem file")
 
 

@@ -13,6 +13,9 @@ PLANNERS = ("gps", "fd", "fd-opt")
 # gps searches: dfs (backtracking in the rules' order), gbfs (greedy best-first), lifted
 # (rule-guided means-ends without grounding); None lets vgp choose.
 STRATEGIES = ("dfs", "gbfs", "lifted")
+# Who checks a plan: vgp's replay of every action on the task (the default, differentially
+# tested against unified-planning's validator) or unified-planning's validator itself.
+VALIDATORS = ("vgp", "up")
 
 RulesChoice = Path | RuleSet | Literal["default"] | None
 
@@ -26,7 +29,8 @@ class PlanOptions:
     (None: no limit). ``anytime`` keeps improving the plan the same options without it give,
     until the time limit or ``anytime_budget`` (rewrites on the ground engine, expansions on
     the lifted one: a result that does not depend on the machine's load). ``validate``: check
-    the plan (unified-planning's validator; the task-level replay for lifted plans)."""
+    the plan, by ``validator`` (``"vgp"``: the task-level replay; ``"up"``:
+    unified-planning's validator where its estimate fits in the time left)."""
 
     planner: str = "gps"
     strategy: str | None = None
@@ -37,6 +41,7 @@ class PlanOptions:
     seed: int = 0
     validate: bool = True
     trace: bool = False
+    validator: str = "vgp"
 
     def __post_init__(self) -> None:
         if self.planner not in PLANNERS:
@@ -44,6 +49,9 @@ class PlanOptions:
         if self.strategy is not None and self.strategy not in STRATEGIES:
             raise InputError(f"unknown strategy {self.strategy!r} "
                              f"(known: {', '.join(STRATEGIES)})")
+        if self.validator not in VALIDATORS:
+            raise InputError(f"unknown validator {self.validator!r} "
+                             f"(known: {', '.join(VALIDATORS)})")
         if self.time_limit is not None and not self.time_limit > 0:
             raise InputError(f"the time limit must be positive, not {self.time_limit}")
         if self.anytime_budget is not None and self.anytime_budget < 1:

@@ -83,16 +83,17 @@ def plan(problem: Problem, options: PlanOptions | None = None,
     start = time.monotonic() if started is None else started
     deadline = None if options.time_limit is None else start + options.time_limit
     # Validation fits in the limit: its estimate is kept back from search and improvement.
-    reserve = 0.0 if not options.validate else budget.validation_reserve(
-        _validation_estimate(problem, PLAN_STEPS_PER_GOAL * len(problem.task.goal) + 10),
-        options.time_limit)
+    reserve = 0.0 if not options.validate or options.validator != "up" else (
+        budget.validation_reserve(
+            _validation_estimate(problem, PLAN_STEPS_PER_GOAL * len(problem.task.goal) + 10),
+            options.time_limit))
     search_deadline = None if deadline is None else deadline - reserve
     if options.planner != "gps":
         out = plan_fd(problem, _left(search_deadline), options.planner)
     else:
         out = _plan_gps(problem, options, session, search_deadline)
     if options.validate:
-        _validate(problem, out, deadline)
+        _validate(problem, out, deadline, options.validator)
     out.time_s = time.monotonic() - start
     return out
 
@@ -232,24 +233,23 @@ def _improve(problem: Problem, found: _Found, rules: RuleSet | None,
     return found
 
 
-def _validate(problem: Problem, out: Outcome, deadline: float | None = None) -> None:
-    """Unified-planning's verdict on a ground plan (lifted plans carry the replay's); the
-    reported cost is the validator's. Where its estimate does not fit in the time left, vgp's
-    task-level replay checks the plan instead, and ``validation`` says why."""
+def _validate(problem: Problem, out: Outcome, deadline: float | None = None,
+              validator: str = "vgp") -> None:
+    """The validator's verdict on a ground plan (lifted plans carry the replay's); the
+    reported cost is the validator's. ``"vgp"``: the task-level replay; ``"up"``:
+    unified-planning's, unless its estimate does not fit in the time left, where the replay
+    checks the plan instead and ``validation`` says why."""
     if not out.solved or out.extra.get("validated_by") == "vgp replay":
+        return
+    if validator == "vgp":
+        _replay(problem, out)
         return
     estimate = _validation_estimate(problem, len(out.plan))
     left = _left(deadline, math.inf)
     if estimate > left:
-        ok, cost, why = replay(problem.task, out.plan)
-        out.valid = ok
-        out.extra["validated_by"] = "vgp replay"
+        _replay(problem, out)
         out.extra["validation"] = (f"unified-planning's estimated {estimate:.2g} s did not fit "
                                    f"in the {left:.2g} s left")
-        if ok:
-            out.cost = cost
-        else:
-            out.status, out.message = Status.ERROR, f"invalid plan: {why}"
         return
     verdict = validate(problem.validation_problem(out.plan), out.plan)
     out.verdict, out.valid = verdict, verdict.valid
@@ -258,6 +258,16 @@ def _validate(problem: Problem, out: Outcome, deadline: float | None = None) -> 
         out.extra["validated_by"] = "unified-planning"
     else:
         out.status, out.message = Status.ERROR, verdict.describe()
+
+
+def _replay(problem: Problem, out: Outcome) -> None:
+    ok, cost, why = replay(problem.task, out.plan)
+    out.valid = ok
+    out.extra["validated_by"] = "vgp replay"
+    if ok:
+        out.cost = cost
+    else:
+        out.status, out.message = Status.ERROR, f"invalid plan: {why}"
 
 
 def _validation_estimate(problem: Problem, steps: int) -> float:

@@ -36,7 +36,6 @@ from collections import ChainMap
 from collections.abc import Iterable, Mapping, MutableMapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from vgp.errors import InputError
 from vgp.gps.task import Operator, is_subtype
@@ -95,26 +94,22 @@ class Signature:
 
 
 def domain_signature(domain_path: str | Path) -> Signature:
-    """The signature of a PDDL domain, read by unified-planning."""
-    from vgp.gps.from_up import task_from_up
-    from vgp.pddl import parse_domain
+    """The signature of a PDDL domain, read by vgp's reader (``either`` argument types
+    are untyped here: the rules' checks take any object there)."""
+    from vgp.gps.from_pddl import read_domain_file, task_from_pddl
 
-    up = parse_domain(domain_path)
-    task = task_from_up(up)
+    domain = read_domain_file(domain_path)
+    task = task_from_pddl(domain)
 
-    def type_name(t: Any) -> str | None:
-        return str(t.name) if t.is_user_type() else None
+    def type_name(t: str | tuple[str, ...]) -> str | None:
+        return None if isinstance(t, tuple) or (t == "object" and t not in task.type_parents) \
+            else t
 
-    predicates: dict[str, tuple[str | None, ...]] = {}
-    functions: dict[str, tuple[str | None, ...]] = {}
-    for fl in up.fluents:
-        params = tuple(type_name(p.type) for p in fl.signature)
-        if fl.type.is_bool_type():
-            predicates[fl.name] = params
-        elif fl.name != "total-cost":
-            functions[fl.name] = params
-    constants = {str(o.name): type_name(o.type) for o in up.all_objects}
-    return Signature(str(up.name), task.type_parents, predicates, functions,
+    predicates = {n: tuple(type_name(t) for t in args) for n, args in domain.predicates.items()}
+    functions = {n: tuple(type_name(t) for t in args) for n, args in domain.functions.items()
+                 if n != "total-cost"}
+    constants: dict[str, str | None] = {o: type_name(t) for o, t in domain.constants.items()}
+    return Signature(domain.name, task.type_parents, predicates, functions,
                      {op.name: op for op in task.operators}, constants)
 
 
@@ -797,7 +792,7 @@ def rules_for_domain(domain_path: str | Path) -> Path | None:
     candidate = d.with_suffix(".rules")
     if candidate.is_file():
         return candidate
-    from vgp.pddl import parse_domain
+    from vgp.pddl import read_pddl
 
-    named = d.parent / f"{parse_domain(d).name}.rules"
+    named = d.parent / f"{read_pddl(d, 'domain')[1]}.rules"
     return named if named.is_file() else None

@@ -212,11 +212,10 @@ def _build(
     functions: Functions,
     symmetric: Iterable[str],
 ) -> _Built:
-    from vgp.gps.from_up import task_from_up
-    from vgp.pddl import parse_domain
+    from vgp.gps.from_pddl import domain_task
 
     sig = domain_signature(domain)
-    world = _World(sig, task_from_up(parse_domain(domain)))
+    world = _World(sig, domain_task(domain))
     state_atoms = [a for a, _ in _atoms(state, "state")]
     goal_atoms = _atoms(goals, "goals")
     stack_atoms = _atoms(stack, "stack")

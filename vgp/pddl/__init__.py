@@ -1,4 +1,6 @@
-"""Reading PDDL through unified-planning, with its errors turned into ``file:line:col: message``."""
+"""Reading PDDL: vgp's own reader of the subset it plans (:mod:`vgp.pddl.reader`, the default)
+and unified-planning's (for Fast Downward, the UP engine and ``--validate up``), with every
+error one ``file:line:col: message``."""
 
 from __future__ import annotations
 
@@ -155,13 +157,18 @@ def parse_problem_text(domain: Path, domain_text: str, domain_name: str, problem
                        problem: Path) -> Any:
     """Parse a problem's text against a domain already read; errors are located in ``problem``."""
     _parse_domain_cached(str(domain), domain_text)  # domain errors are reported against it
-    m = _FOR_DOMAIN_RE.search(_code(problem_text))
-    if m is not None and m[1].lower() != domain_name:
-        raise InputError(f"the problem is for domain '{m[1].lower()}', but {domain} defines "
-                         f"'{domain_name}'", problem, *_position(problem_text, m.start(1)))
+    check_domain_name(domain, domain_name, problem_text, problem)
     from unified_planning.io import PDDLReader
 
     try:
         return PDDLReader().parse_problem_string(domain_text, problem_text)
     except Exception as e:
         raise located(problem, e) from None
+
+
+def check_domain_name(domain: Path, domain_name: str, problem_text: str, problem: Path) -> None:
+    """Refuse a problem whose ``(:domain NAME)`` is not the domain's name."""
+    m = _FOR_DOMAIN_RE.search(_code(problem_text))
+    if m is not None and m[1].lower() != domain_name:
+        raise InputError(f"the problem is for domain '{m[1].lower()}', but {domain} defines "
+                         f"'{domain_name}'", problem, *_position(problem_text, m.start(1)))
