@@ -13,6 +13,7 @@ The constants are seconds or bytes per unit of size, measured on the development
 from __future__ import annotations
 
 import math
+import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -70,16 +71,15 @@ def _refuse(what: str, seconds: float, nbytes: float, time_limit: float | None,
 def scenario_size(sc: Scenario) -> tuple[str, float, float]:
     """What loading ``sc`` into a planning problem costs: (a description of its size,
     seconds, bytes)."""
-    from vgp.model.mixed_pieces import MixedPiecesScenario
-    from vgp.model.port import PortScenario
-
-    if isinstance(sc, PortScenario):
+    # A scenario's class is loaded with it: the other kind's module is not imported for this.
+    port, boards = sys.modules.get("vgp.model.port"), sys.modules.get("vgp.model.mixed_pieces")
+    if port is not None and isinstance(sc, port.PortScenario):
         slots = sc.depth * sc.width * sc.max_height
         entries = slots * slots
         return (f"a port of {sc.depth} bays x {sc.max_height} tiers x {sc.width} columns has "
                 f"{slots:,} slots and a move-cost table of {entries:.3g} entries",
                 entries * PORT_ENTRY_S, entries * PORT_ENTRY_BYTES)
-    if isinstance(sc, MixedPiecesScenario):
+    if boards is not None and isinstance(sc, boards.MixedPiecesScenario):
         cells = sc.rows * sc.cols
         return (f"a {sc.rows}x{sc.cols} board has {cells:,} cells", cells * BOARD_CELL_S,
                 cells * BOARD_CELL_BYTES)

@@ -5,17 +5,21 @@ replay (unified-planning's validator takes minutes to read a 200x200 board: 95 s
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from vgp.model.plan import Action
 from vgp.planning.inputs import Problem
 from vgp.planning.outcome import Outcome, Status
 from vgp.rules.ast import RuleSet
-from vgp.rules.lifted import LiftedResult, plan_lifted, plan_lifted_anytime
+
+if TYPE_CHECKING:  # the lifted engine loads when used: a ground solve's start-up skips it
+    from vgp.rules.lifted import LiftedResult
 
 
 def descend(problem: Problem, rules: RuleSet | None, time_limit: float | None) -> Outcome:
     """The lifted descent's plan: the rules' first choices, no search."""
+    from vgp.rules.lifted import plan_lifted
+
     return _outcome(plan_lifted(problem.task, rules, time_limit), rules)
 
 
@@ -24,6 +28,8 @@ def branch_and_bound(problem: Problem, rules: RuleSet | None, time_limit: float,
     """Cheaper plans than ``incumbent`` (if given) by branch and bound over the rules'
     choices, cut by the rule file's lower bound, until ``time_limit`` or ``budget``
     expansions; ``incumbent`` itself where none is found."""
+    from vgp.rules.lifted import plan_lifted_anytime
+
     res = plan_lifted_anytime(problem.task, rules, time_limit, max_nodes=budget,
                               incumbent=incumbent)
     return _outcome(res, rules)

@@ -32,16 +32,18 @@ Grammar (S-expressions; ``;`` starts a comment; names are case-insensitive)::
 
 from __future__ import annotations
 
+import functools
 from collections import ChainMap
 from collections.abc import Iterable, Mapping, MutableMapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from vgp.errors import InputError
+from vgp.files import read_text
 from vgp.gps.task import Operator, is_subtype
 from vgp.rules import ast
 from vgp.rules.ast import Choice, GoalKind, Pattern, Rule, RuleSet, Term
-from vgp.rules.sexp import Node, Num, Pos, SList, Str, Sym, describe, read, read_file
+from vgp.rules.sexp import Node, Num, Pos, SList, Str, Sym, describe, read
 
 COMPARISONS = ("<", "<=", ">", ">=", "=", "!=")
 NUMERIC_HEADS = ("+", "-", "*", "/", "abs", "if", "minimum", "maximum", "sum", "count")
@@ -66,7 +68,7 @@ class Signature:
     operators: Mapping[str, Operator]
     constants: Mapping[str, str | None] = field(default_factory=dict)
 
-    @property
+    @functools.cached_property  # asked at every atom of a rule file
     def statics(self) -> frozenset[str]:
         """Predicates no operator changes: facts of the problem, never goals to pursue."""
         changed = {p[0] for op in self.operators.values() for p in (*op.add, *op.delete)}
@@ -343,7 +345,9 @@ class _Compiler:
         # Each variable ends at the most specific type that all branches allow (their join).
         self.var_types, self.var_where = dict(seen[0][0]), dict(seen[0][1])
         for types, where in seen[1:]:
-            for v, t in types.items():
+            # Only what differs: a variable of the same type in both needs no join (the
+            # table holds every variable of the file so far: hundreds in port.rules).
+            for v, t in types.items() - self.var_types.items():
                 cur = self.var_types.get(v, t)
                 joined = self.sig.join(cur, t)
                 if v not in self.var_types or joined != cur:
@@ -779,10 +783,19 @@ def load_rules_text(text: str, sig: Signature, path: str | Path | None = None) -
 
 
 def load_rules(path: str | Path, domain_path: str | Path) -> RuleSet:
-    """Read and check the rule file ``path`` against the PDDL domain ``domain_path``."""
-    sig = domain_signature(domain_path)
+    """Read and check the rule file ``path`` against the PDDL domain ``domain_path`` (what
+    an earlier run read of the same texts comes from the cache: :mod:`vgp.rules.cache`)."""
+    from vgp.pddl import read_pddl
+    from vgp.rules.cache import cached_rules
+
     p = Path(path)
-    return _Compiler(sig, p).file(read_file(p))
+    text = read_text(p)
+    domain_text, _ = read_pddl(Path(domain_path), "domain")
+
+    def build() -> RuleSet:
+        return _Compiler(domain_signature(domain_path), p).file(read(text, p))
+
+    return cached_rules([str(p).encode(), text.encode(), domain_text.encode()], build)
 
 
 def rules_for_domain(domain_path: str | Path) -> Path | None:
