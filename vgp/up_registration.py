@@ -7,13 +7,13 @@ factory's default engines when unified-planning itself loads it.
 
 from __future__ import annotations
 
-import importlib.abc
-import importlib.machinery
-import importlib.util
 import sys
 from collections.abc import Sequence
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # importlib.abc and .util cost 30-100 ms of every vgp command's start-up
+    import importlib.machinery
 
 _ENTRY = ("vgp.up_engine", "VgpEngine")
 _FACTORY = "unified_planning.engines.factory"
@@ -23,14 +23,17 @@ def _add_to(factory_module: Any) -> None:
     factory_module.DEFAULT_ENGINES.setdefault("vgp", _ENTRY)
 
 
-class _RegisterWhenLoaded(importlib.abc.MetaPathFinder):
-    """Adds vgp to unified-planning's default engines as its factory module is executed."""
+class _RegisterWhenLoaded:
+    """Adds vgp to unified-planning's default engines as its factory module is executed (a
+    meta path finder by its ``find_spec``; no importlib.abc base, see above)."""
 
     def find_spec(
         self, fullname: str, path: Sequence[str] | None, target: ModuleType | None = None
     ) -> importlib.machinery.ModuleSpec | None:
         if fullname != _FACTORY:
             return None
+        import importlib.util
+
         sys.meta_path.remove(self)
         spec = importlib.util.find_spec(fullname)
         if spec is None or spec.loader is None:

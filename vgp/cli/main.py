@@ -7,48 +7,43 @@ light (the planner, MuJoCo and OpenCV load when a command runs), so ``vgp --help
 from __future__ import annotations
 
 import argparse
+import importlib
 import os
 import sys
 from collections.abc import Sequence
 
 from vgp import __version__
-from vgp.cli import (
-    execute,
-    experiment,
-    export_pddl,
-    generate,
-    import_brp,
-    observe,
-    run,
-    solve,
-    stats,
-    validate,
-    vision,
-)
 from vgp.cli.common import EXIT_BAD_INPUT, Parser
 from vgp.errors import InputError, VgpError
 
 EXIT_STDOUT_CLOSED = 141
 
-COMMANDS = (solve, validate, export_pddl, generate, import_brp, execute, observe, vision, run,
-            experiment, stats)
+# command -> its module in this package; imported when its parser is built.
+COMMANDS = {"solve": "solve", "validate": "validate", "export-pddl": "export_pddl",
+            "generate": "generate", "import-brp": "import_brp", "execute": "execute",
+            "observe": "observe", "vision": "vision", "run": "run",
+            "experiment": "experiment", "stats": "stats"}
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every command, or of ``only`` (start-up: ``vgp solve`` need not import
+    and build the other ten; ``vgp --help`` and a mistyped command get them all)."""
     p = Parser(prog="vgp", description="Vision Guided Planner: plan, validate and convert "
                "robot pick-and-place problems (PDDL domains, YAML scenarios), execute them on "
                "a simulated arm, watch them with a camera and replan.")
     p.add_argument("--version", action="version", version=f"vgp {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for module in COMMANDS:
-        module.add_parser(sub)
+    for command, module in COMMANDS.items():
+        if only is None or command == only:
+            importlib.import_module(f"vgp.cli.{module}").add_parser(sub)
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    args_in = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(args_in[0] if args_in and args_in[0] in COMMANDS else None)
     try:
-        args = parser.parse_args(argv)  # --help writes too
+        args = parser.parse_args(args_in)  # --help writes too
         code: int = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit flush
         return code

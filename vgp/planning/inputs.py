@@ -8,7 +8,7 @@ import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from vgp.errors import InputError, PlanningError
 from vgp.gps.from_pddl import domain_task as read_domain_task
@@ -17,9 +17,11 @@ from vgp.gps.from_up import task_from_up
 from vgp.gps.task import Task
 from vgp.model.plan import Action
 from vgp.model.problem import ProblemData
-from vgp.model.yamlio import YamlDoc, load_yaml
 from vgp.pddl import parse_problem, parse_problem_text, read_pddl
 from vgp.planning import budget
+
+if TYPE_CHECKING:  # YAML loads with a scenario: a PDDL solve's start-up skips it
+    from vgp.model.yamlio import YamlDoc
 
 DOMAINS_DIR = Path(__file__).resolve().parent.parent.parent / "domains"
 
@@ -54,6 +56,8 @@ SCENARIO_LOADERS: dict[str, Callable[[YamlDoc], Scenario]] = {
 
 
 def load_scenario(path: str | Path) -> Scenario:
+    from vgp.model.yamlio import load_yaml
+
     doc = load_yaml(path)
     domain = doc.require("domain")
     loader = SCENARIO_LOADERS.get(str(domain))
