@@ -57,6 +57,9 @@ def cmd_run(args: argparse.Namespace) -> int:
             out.write(line.text() + "\n")
             out.flush()
 
+        # Imports, the domain, its rules and the first grounding before the first step: a
+        # start from the plan base would otherwise pay for them in its first decision.
+        adapter.prepare(args.time_limit)
         try:
             report = run_episode(adapter, world, replanner, monitor=monitor)
         finally:

@@ -91,6 +91,19 @@ def plan_data(domain_path: Path, data: ProblemData, time_limit: float | None,
                       decisions=choices, wall_s=wall)
 
 
+def prepare_planning(domain_path: Path, data: ProblemData, time_limit: float | None) -> None:
+    """What the first planner call would do, done now: the planner's imports, the domain read
+    and checked, its rule file loaded and compiled into a policy, ``data`` grounded into the
+    session's cache (a later state's task is rebased on it), so that the first replanning
+    decision costs what the later ones do."""
+    from vgp.planning import PlanOptions, Problem, plan
+
+    # One plan from the start, its outcome dropped: besides loading and grounding, the
+    # rules' generated join code is compiled on first use, inside the first search.
+    plan(Problem.from_data(domain_path, data),
+         PlanOptions(time_limit=time_limit, validate=False), _session())
+
+
 # ---- the adapter interface ---------------------------------------------------------------------
 
 
@@ -145,6 +158,13 @@ class Adapter:
         return domain_file(self.domain)
 
     # ---- shared
+
+    def prepare(self, time_limit: float | None = 10.0) -> None:
+        """Load, ground and plan once before the episode's clock runs
+        (:func:`prepare_planning`); nothing is kept but what the session caches."""
+        start = self.initial()
+        if not self.goal_reached(start):
+            prepare_planning(self.domain_path, self.problem(start, None), time_limit)
 
     def plan(self, state: State, target: State | None = None,
              time_limit: float | None = 10.0, anytime: bool = False) -> PlanResult:
