@@ -107,7 +107,7 @@ def test_a_rule_file_that_cannot_be_read_in_what_loading_leaves_is_refused(
 def test_pddl_files_too_large_to_read_in_the_limit_are_refused(
         capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     text = (ROOT / "benchmarks/ipc/blocks/probBLOCKS-4-0.pddl").read_text(encoding="utf-8")
-    big = write(tmp_path / "p.pddl", text + ";" * 100_000 + "\n")  # 100 kB: about 5 s
+    big = write(tmp_path / "p.pddl", text + ";" * 1_000_000 + "\n")  # 1 MB: about 4 s
     domain = ROOT / "benchmarks/ipc/blocks/domain.pddl"
     code, _, err = run(capsys, "solve", "--time-limit", "1", str(domain), str(big))
     assert code == 2

@@ -31,9 +31,10 @@ PORT_ENTRY_BYTES = 250  # a dict entry, its key tuples and its value
 # A board loads, becomes a task and is sized in time linear in its cells.
 BOARD_CELL_S = 2e-5
 BOARD_CELL_BYTES = 2000  # the cell's facts, names, distance offsets and indexes
-# unified-planning's reader (pyparsing): seconds per byte of PDDL text (domains/port.pddl,
-# 10.6 kB: 0.5 s idle, 1.5 s on a loaded machine); vgp's rule reader per byte of rules.
-PDDL_READ_S_PER_BYTE = 5e-5
+# vgp's PDDL reader: seconds per byte of PDDL text (domains/port.pddl, 10.6 kB: 30-45 ms on a
+# loaded machine; unified-planning's took 0.5-1.5 s); vgp's rule reader per byte of rules,
+# uncached (port.rules, 16.9 kB: 0.35-0.48 s loaded; from the cache 20 ms).
+PDDL_READ_S_PER_BYTE = 4e-6
 RULES_READ_S_PER_BYTE = 3e-5
 # YAML scenarios: seconds per byte read and checked (a 300x300 board's 360 kB: 1.5 s).
 YAML_S_PER_BYTE = 4e-6

@@ -124,6 +124,11 @@ class Problem:
         from text written for it (scenarios)."""
         return self._up is not None or self.problem_path is not None
 
+    @property
+    def up_read(self) -> bool:
+        """Whether unified-planning's problem is read already."""
+        return self._up is not None
+
     def up_problem(self) -> Any:
         """The full unified-planning problem, read when first asked for (Fast Downward,
         ``--validate up``): vgp's own reader made the task."""

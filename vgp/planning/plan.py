@@ -272,9 +272,12 @@ def _replay(problem: Problem, out: Outcome) -> None:
 
 def _validation_estimate(problem: Problem, steps: int) -> float:
     """unified-planning's estimated seconds to validate ``steps`` actions on ``problem``: a
-    problem read from PDDL is already read; one from data is written and read again."""
+    problem it read already costs the steps; PDDL files are read first (their bytes); one
+    from data is written and read again."""
     if problem.read_by_up:
-        return budget.validation_s(0, 0, steps)
+        files = [] if problem.up_read else [problem.domain_path, problem.problem_path]
+        return budget.validation_s(sum(p.stat().st_size for p in files if p is not None), 0,
+                                   steps)
     domain = problem.domain_path.stat().st_size if problem.domain_path else 0
     task = problem.task
     return budget.validation_s(domain, len(task.objects) + len(task.init) + len(task.goal)

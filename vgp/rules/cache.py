@@ -1,5 +1,6 @@
-"""Checked rule files kept on disk, keyed by content: reading and checking ``port.rules``
-takes 0.3-0.5 s, unpickling what it gave 20 ms (``vgp solve --time-limit 1`` on a port).
+"""Checked rule files and the rules' compiled join code kept on disk, keyed by content:
+reading and checking ``port.rules`` takes 0.3-0.5 s, unpickling what it gave 20 ms
+(``vgp solve --time-limit 1`` on a port).
 
 The key hashes the rule file's text and path, the domain's text, and the source of the code
 that reads both (a changed reader never meets an old entry). Entries live in the user's cache
@@ -10,13 +11,17 @@ that read without error is stored, so every error is still reported from the fil
 
 from __future__ import annotations
 
+import atexit
 import functools
 import hashlib
+import marshal
 import os
 import pickle
+import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
+from types import CodeType
 
 from vgp.rules.ast import RuleSet
 
@@ -56,7 +61,7 @@ def cached_rules(parts: list[bytes], build: Callable[[], RuleSet]) -> RuleSet:
         got = pickle.loads(entry.read_bytes())
         if isinstance(got, RuleSet):
             return got
-    except Exception:
+    except Exception:  # absent, unreadable or stale: read the file instead
         pass
     rules = build()
     try:
@@ -68,3 +73,65 @@ def cached_rules(parts: list[bytes], build: Callable[[], RuleSet]) -> RuleSet:
     except OSError:
         pass
     return rules
+
+
+# ---- the rules' generated join code ------------------------------------------------------------
+# Compiling it is a tenth of a port's first plan (455 functions, 0.36 s) and of tiny.yaml's
+# (0.06 s): the code objects of earlier runs are kept in one marshal file per Python version,
+# read once per process and written back at exit when new ones were compiled.
+
+_CODE: dict[str, CodeType] | None = None
+_DIRTY = False  # compiled something the file does not hold: written at exit
+_CODE_CAP = 50_000  # entries kept on disk: a few rule files' worth many times over
+
+
+def _code_file() -> Path | None:
+    folder = cache_dir()
+    if folder is None:
+        return None
+    tag = f"{sys.implementation.cache_tag}-{_code_hash().hex()[:16]}"
+    return folder / f"joins-{tag}.marshal"
+
+
+def _read_code(path: Path | None) -> dict[str, CodeType]:
+    if path is None:
+        return {}
+    try:
+        got = marshal.loads(path.read_bytes())
+    except Exception:  # absent, unreadable or stale: compile afresh
+        return {}
+    return got if isinstance(got, dict) else {}
+
+
+def _save_code() -> None:
+    path = _code_file()
+    if path is None or _CODE is None:
+        return
+    merged = {**_read_code(path), **_CODE}  # what another process wrote meanwhile, kept
+    if len(merged) > _CODE_CAP:
+        merged = dict(list(merged.items())[-_CODE_CAP:])
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".joins-", suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
+            f.write(marshal.dumps(merged))
+        os.replace(tmp, path)
+    except OSError:
+        pass
+
+
+def compiled(source: str, filename: str) -> CodeType:
+    """``compile(source, filename, "exec")``, from the cache when compiled before (a
+    SyntaxError is raised as compile raises it, and never cached)."""
+    global _CODE, _DIRTY
+    if _CODE is None:
+        _CODE = _read_code(_code_file())
+    key = hashlib.sha256(f"{filename}\0{source}".encode()).hexdigest()[:32]
+    code = _CODE.get(key)
+    if code is None:
+        code = compile(source, filename, "exec")
+        _CODE[key] = code
+        if not _DIRTY:
+            _DIRTY = True
+            atexit.register(_save_code)
+    return code

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 from vgp.rules import ast
 from vgp.rules.ast import GoalKind
+from vgp.rules.cache import compiled
 
 if TYPE_CHECKING:
     from vgp.rules.evaluate import Evaluator, Gen, Test, Val
@@ -216,7 +217,7 @@ def _define(em: _Emitter, namespace: dict[str, Any], name: str) -> Any:
     source not compile: a gap here must cost speed, never a rule file."""
     scope = {**namespace, **em.consts}
     try:
-        code = compile("\n".join(em.lines), f"<rule {name}>", "exec")
+        code = compiled("\n".join(em.lines), f"<rule {name}>")
     except SyntaxError:
         return None
     exec(code, scope)
