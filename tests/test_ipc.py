@@ -33,5 +33,6 @@ def test_ipc_problem_solves_and_validates(domain: str, problem: str) -> None:
 
 
 def test_subset_is_complete() -> None:
-    assert {d for d, _ in PROBLEMS} == {"blocks", "gripper", "logistics00", "depot"}
+    assert {d for d, _ in PROBLEMS} == {"blocks", "gripper", "logistics00", "depot", "hanoi",
+                                        "storage"}
     assert Path(IPC / "README.md").exists()

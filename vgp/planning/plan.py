@@ -25,6 +25,7 @@ otherwise                                 ground, then dfs (with rules) or gbfs 
 from __future__ import annotations
 
 import math
+import re
 import time
 from dataclasses import dataclass, replace
 from typing import Any
@@ -42,7 +43,7 @@ from vgp.planning.inputs import Problem
 from vgp.planning.options import PlanOptions
 from vgp.planning.outcome import Outcome, Status
 from vgp.planning.session import PlanningSession
-from vgp.planning.validate import validate
+from vgp.planning.validate import Verdict, validate
 from vgp.rules import RulePolicy
 from vgp.rules.ast import RuleSet
 
@@ -262,6 +263,9 @@ def _validate(problem: Problem, out: Outcome, deadline: float | None = None,
 
 def _replay(problem: Problem, out: Outcome) -> None:
     ok, cost, why = replay(problem.task, out.plan)
+    step = re.match(r"step (\d+): (.*)", why)
+    out.verdict = Verdict(ok, cost if ok else None, int(step[1]) if step else None,
+                          step[2] if step else why)
     out.valid = ok
     out.extra["validated_by"] = "vgp replay"
     if ok:
