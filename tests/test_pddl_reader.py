@@ -86,6 +86,20 @@ def test_either_parameter_is_a_fresh_supertype(tmp_path: Path) -> None:
         load_pddl(d, bad)
 
 
+def test_a_type_glued_to_its_dash_is_read(tmp_path: Path) -> None:
+    """IPC fridge writes `(fits ?s - screw ?c -compressor)`; unified-planning reads it."""
+    d = write(tmp_path / "d.pddl", EITHER.replace("(seen ?x - (either a b)) (done))",
+                                                 "(seen ?x - (either a b)) (done) "
+                                                 "(at ?x -a ?y - b))"))
+    p = write(tmp_path / "p.pddl", "(define (problem q) (:domain e) (:objects x - a y - b) "
+              "(:init (at x y)) (:goal (done)))")
+    assert ("at", "x", "y") in load_pddl(d, p).init
+    bad = write(tmp_path / "bad.pddl", "(define (problem q) (:domain e) (:objects x - a y - b)"
+                " (:init (at y x)) (:goal (done)))")
+    with pytest.raises(InputError, match="an argument's type does not fit"):
+        load_pddl(d, bad)
+
+
 @pytest.mark.parametrize(("old", "new", "where", "says"), [
     ("(and (arm-at ?from) (not (= ?from ?to)))", "(or (arm-at ?from) (not (= ?from ?to)))",
      (20, 19), "is outside the PDDL subset vgp plans"),

@@ -222,6 +222,12 @@ class _Reader:
                 i += 2
                 continue
             self.atom(n, f"a name in the {what}")
+            if n.text.startswith("-") and len(n.text) > 1 and pending:
+                # '?c -compressor' (IPC fridge): no name starts with '-', so it is '- TYPE'
+                out += [(p, Node(n.text[1:], None, n.line, n.col + 1)) for p in pending]
+                pending = []
+                i += 1
+                continue
             pending.append(n)
             i += 1
         out += [(p, None) for p in pending]
