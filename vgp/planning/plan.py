@@ -28,7 +28,7 @@ import math
 import re
 import time
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from vgp.errors import PlanningError
 from vgp.gps.engine import improve_plan
@@ -44,8 +44,10 @@ from vgp.planning.options import PlanOptions
 from vgp.planning.outcome import Outcome, Status
 from vgp.planning.session import PlanningSession
 from vgp.planning.validate import Verdict, validate
-from vgp.rules import RulePolicy
 from vgp.rules.ast import RuleSet
+
+if TYPE_CHECKING:  # the policy loads with a rule file (vgp.planning.session)
+    from vgp.rules.policy import RulePolicy
 
 # With rules and a clock, this share of the time limit is kept for the lifted descent, should
 # grounding or search not finish by then (a 3x4 bay under load: grounding took the whole

@@ -11,14 +11,17 @@ from __future__ import annotations
 
 import gc
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from vgp.gps.ground import GroundTask, ground, reachable_facts, rebase
 from vgp.gps.grounding_size import prefer_lifted
 from vgp.gps.task import Task
 from vgp.planning.options import RulesChoice
-from vgp.rules import RulePolicy, load_rules, rules_for_domain
 from vgp.rules.ast import RuleSet
+from vgp.rules.files import rules_for_domain
+
+if TYPE_CHECKING:  # the rule compiler and the policy load with a rule file (start-up)
+    from vgp.rules.policy import RulePolicy
 
 
 class PlanningSession:
@@ -60,6 +63,8 @@ class PlanningSession:
                              path)
         key = (path.resolve(), domain_path.resolve())
         if key not in self._rules:
+            from vgp.rules.load import load_rules
+
             self._rules[key] = load_rules(path, domain_path)
         return self._rules[key]
 
@@ -69,6 +74,8 @@ class PlanningSession:
         key = (id(rules), trace)
         got = self._policies.get(key)
         if got is None or got.rules is not rules:
+            from vgp.rules.policy import RulePolicy
+
             got = self._policies[key] = RulePolicy(rules, trace=trace)
         got.firings = dict.fromkeys(got.firings, 0)
         if got.trace is not None:

@@ -43,6 +43,7 @@ from vgp.files import read_text
 from vgp.gps.task import Operator, is_subtype
 from vgp.rules import ast
 from vgp.rules.ast import Choice, GoalKind, Pattern, Rule, RuleSet, Term
+from vgp.rules.files import rules_for_domain as rules_for_domain  # its old home
 from vgp.rules.sexp import Node, Num, Pos, SList, Str, Sym, describe, read
 
 COMPARISONS = ("<", "<=", ">", ">=", "=", "!=")
@@ -798,14 +799,3 @@ def load_rules(path: str | Path, domain_path: str | Path) -> RuleSet:
     return cached_rules([str(p).encode(), text.encode(), domain_text.encode()], build)
 
 
-def rules_for_domain(domain_path: str | Path) -> Path | None:
-    """The rule file that goes with a domain: ``<file stem>.rules`` beside it, else
-    ``<domain name>.rules`` beside it; None when there is neither."""
-    d = Path(domain_path)
-    candidate = d.with_suffix(".rules")
-    if candidate.is_file():
-        return candidate
-    from vgp.pddl import read_pddl
-
-    named = d.parent / f"{read_pddl(d, 'domain')[1]}.rules"
-    return named if named.is_file() else None
