@@ -9,9 +9,12 @@ Rows: vgp of this tree (rule files' cache warm, and off: ``VGP_CACHE_DIR=off``),
 ``--validate up`` (unified-planning's import and validator, as every solve paid before), the
 ``--before`` package where given (the old start-up), Fast Downward lama-first (the binary
 and driver up-fast-downward ships, run directly: no unified-planning import) and pyperplan
-(GBFS + hFF) on the PDDL inputs. Problems: hanoi with 3 discs (7 moves), tiny.yaml, a port
-with ``--time-limit 1`` (refused up front before this work). CPU seconds (user + system) are
-given beside, as wall time on a shared machine says much about the neighbours."""
+(GBFS + hFF) on hanoi, Fast Downward on tiny.yaml's exported PDDL too. Problems: hanoi with
+3 discs (7 moves), tiny.yaml, a port with ``--time-limit 1`` (refused up front before this
+work). CPU seconds (user + system) are
+given beside, as wall time on a shared machine says much about the neighbours. Bytecode is
+written and reused, as in any installation (``PYTHONDONTWRITEBYTECODE`` is dropped for the
+children); the warm-up run of each command writes it."""
 
 from __future__ import annotations
 
@@ -77,9 +80,14 @@ def cases(before: Path | None, work: Path) -> list[Case]:
                             {"PYTHONPATH": ""}))
     driver = _fd_driver()
     if driver is not None:
-        out.append(Case("hanoi-3", "fd lama-first", [str(PY), str(driver), "--alias",
-                                                     "lama-first", *map(str, HANOI)],
-                        cwd=work / "fd"))
+        tiny_pddl = work / "tiny.pddl"  # tiny.yaml's problem as vgp export-pddl writes it
+        subprocess.run([str(VGP), "export-pddl", str(TINY), "-o", str(tiny_pddl)], env={
+            **os.environ, **here}, check=True, stdout=subprocess.DEVNULL)
+        for name, pair in (("hanoi-3", HANOI),
+                           ("tiny.yaml", (ROOT / "domains/mixed_pieces.pddl", tiny_pddl))):
+            out.append(Case(name, "fd lama-first", [str(PY), str(driver), "--alias",
+                                                    "lama-first", *map(str, pair)],
+                            cwd=work / f"fd-{name}"))
     pyperplan = shutil.which("pyperplan", path=str(PY.parent))
     if pyperplan is not None:  # it writes PROBLEM.soln beside the problem: copies in work/
         for p in HANOI:
@@ -92,6 +100,10 @@ def cases(before: Path | None, work: Path) -> list[Case]:
 
 def run_once(case: Case) -> None:
     env = {**os.environ, **case.env}
+    # What a user's installation does: modules compiled once to __pycache__, not at every
+    # start (a shell with PYTHONDONTWRITEBYTECODE=1 recompiles vgp's 45 modules each time,
+    # 0.2-0.3 s; the installed libraries ship their bytecode either way).
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     if case.cwd is not None:
         case.cwd.mkdir(parents=True, exist_ok=True)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -126,16 +138,17 @@ def main(argv: Sequence[str] | None = None) -> int:
           f"{load:.1f} at the end, {os.cpu_count()} cores")
     print(f"{'problem':28} {'planner':22} {'median s':>9} {'min s':>7} {'CPU s':>6} "
           f"{'exit':>5} {'vs fd':>6}")
-    fd = next((c for c in all_cases if c.planner == "fd lama-first"), None)
-    fd_median = statistics.median(fd.walls) if fd is not None else None
-    for c in all_cases:
+    fd = {c.problem: statistics.median(c.walls) for c in all_cases
+          if c.planner == "fd lama-first"}
+    for c in sorted(all_cases, key=lambda c: c.problem):
         med = statistics.median(c.walls)
-        ratio = f"{med / fd_median:.2f}" if fd_median else "-"
+        ratio = f"{med / fd[c.problem]:.2f}" if c.problem in fd else "-"
         codes = ",".join(sorted({str(x) for x in c.codes}))
         print(f"{c.problem:28} {c.planner:22} {med:9.3f} {min(c.walls):7.3f} "
               f"{statistics.median(c.cpus):6.3f} {codes:>5} {ratio:>6}")
-    print("# 'vs fd': median over Fast Downward lama-first's median on hanoi-3 (the same run);"
-          " exit 0 = plan found, 1 = none (e.g. the port's 1 s ran out), 2 = refused")
+    print("# 'vs fd': median over Fast Downward lama-first's median on the same problem in "
+          "this run (tiny.yaml: its exported PDDL); exit 0 = plan found, 1 = none (e.g. the "
+          "port's 1 s ran out), 2 = refused")
     return 0
 
 
