@@ -107,7 +107,7 @@ def test_a_rule_file_that_cannot_be_read_in_what_loading_leaves_is_refused(
 def test_pddl_files_too_large_to_read_in_the_limit_are_refused(
         capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     text = (ROOT / "benchmarks/ipc/blocks/probBLOCKS-4-0.pddl").read_text(encoding="utf-8")
-    big = write(tmp_path / "p.pddl", text + ";" * 100_000 + "\n")  # 100 kB: about 5 s
+    big = write(tmp_path / "p.pddl", text + ";" * 1_000_000 + "\n")  # 1 MB: about 4 s
     domain = ROOT / "benchmarks/ipc/blocks/domain.pddl"
     code, _, err = run(capsys, "solve", "--time-limit", "1", str(domain), str(big))
     assert code == 2
@@ -180,10 +180,10 @@ def test_time_s_covers_loading(capsys: pytest.CaptureFixture[str],
 def test_validation_that_cannot_fit_is_the_replay_and_says_so(
         monkeypatch: pytest.MonkeyPatch) -> None:
     problem = load([str(TINY)])
-    checked = plan(problem, PlanOptions(time_limit=60.0))
+    checked = plan(problem, PlanOptions(time_limit=60.0, validator="up"))
     assert checked.extra["validated_by"] == "unified-planning"
     monkeypatch.setattr(budget, "VALIDATE_S_PER_STEP", 1e6)  # no limit leaves room for it
-    out = plan(load([str(TINY)]), PlanOptions(time_limit=60.0))
+    out = plan(load([str(TINY)]), PlanOptions(time_limit=60.0, validator="up"))
     assert out.solved and out.valid and out.extra["validated_by"] == "vgp replay"
     assert out.extra["validation"].startswith("unified-planning's estimated ")
     assert out.cost == checked.cost and out.plan == checked.plan

@@ -46,4 +46,4 @@ def test_gps_refuses_them_and_names_fd(files: list[str], capsys: pytest.CaptureF
                                        ) -> None:
     assert main(["solve", *files]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "unsupported precondition" in err and "--planner fd" in err
+    assert err.count("\n") == 1 and "outside the PDDL subset" in err and "--planner fd" in err

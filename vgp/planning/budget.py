@@ -13,6 +13,7 @@ The constants are seconds or bytes per unit of size, measured on the development
 from __future__ import annotations
 
 import math
+import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -30,9 +31,10 @@ PORT_ENTRY_BYTES = 250  # a dict entry, its key tuples and its value
 # A board loads, becomes a task and is sized in time linear in its cells.
 BOARD_CELL_S = 2e-5
 BOARD_CELL_BYTES = 2000  # the cell's facts, names, distance offsets and indexes
-# unified-planning's reader (pyparsing): seconds per byte of PDDL text (domains/port.pddl,
-# 10.6 kB: 0.5 s idle, 1.5 s on a loaded machine); vgp's rule reader per byte of rules.
-PDDL_READ_S_PER_BYTE = 5e-5
+# vgp's PDDL reader: seconds per byte of PDDL text (domains/port.pddl, 10.6 kB: 30-45 ms on a
+# loaded machine; unified-planning's took 0.5-1.5 s); vgp's rule reader per byte of rules,
+# uncached (port.rules, 16.9 kB: 0.35-0.48 s loaded; from the cache 20 ms).
+PDDL_READ_S_PER_BYTE = 4e-6
 RULES_READ_S_PER_BYTE = 3e-5
 # YAML scenarios: seconds per byte read and checked (a 300x300 board's 360 kB: 1.5 s).
 YAML_S_PER_BYTE = 4e-6
@@ -46,12 +48,13 @@ VALIDATE_S_PER_STEP = 6e-3
 VALIDATE_SHARE = 0.5
 
 
-def start_clock() -> float:
-    """Import what every planning command needs, then return the clock's start
-    (``time.monotonic()``): start-up is not the input's time."""
-    from vgp.pddl import quiet_up
+def start_clock(up: bool = False) -> float:
+    """Import what the command needs (unified-planning only where it will be used: ``up``),
+    then return the clock's start (``time.monotonic()``): start-up is not the input's time."""
+    if up:
+        from vgp.pddl import quiet_up
 
-    quiet_up()
+        quiet_up()
     return time.monotonic()
 
 
@@ -69,16 +72,15 @@ def _refuse(what: str, seconds: float, nbytes: float, time_limit: float | None,
 def scenario_size(sc: Scenario) -> tuple[str, float, float]:
     """What loading ``sc`` into a planning problem costs: (a description of its size,
     seconds, bytes)."""
-    from vgp.model.mixed_pieces import MixedPiecesScenario
-    from vgp.model.port import PortScenario
-
-    if isinstance(sc, PortScenario):
+    # A scenario's class is loaded with it: the other kind's module is not imported for this.
+    port, boards = sys.modules.get("vgp.model.port"), sys.modules.get("vgp.model.mixed_pieces")
+    if port is not None and isinstance(sc, port.PortScenario):
         slots = sc.depth * sc.width * sc.max_height
         entries = slots * slots
         return (f"a port of {sc.depth} bays x {sc.max_height} tiers x {sc.width} columns has "
                 f"{slots:,} slots and a move-cost table of {entries:.3g} entries",
                 entries * PORT_ENTRY_S, entries * PORT_ENTRY_BYTES)
-    if isinstance(sc, MixedPiecesScenario):
+    if boards is not None and isinstance(sc, boards.MixedPiecesScenario):
         cells = sc.rows * sc.cols
         return (f"a {sc.rows}x{sc.cols} board has {cells:,} cells", cells * BOARD_CELL_S,
                 cells * BOARD_CELL_BYTES)

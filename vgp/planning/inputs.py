@@ -8,16 +8,21 @@ import functools
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from vgp.errors import InputError, PlanningError
-from vgp.gps.from_up import task_from_up
+from vgp.gps.from_pddl import domain_task as read_domain_task
+from vgp.gps.from_pddl import load_pddl
+from vgp.gps.from_up import UnsupportedProblem, task_from_up
 from vgp.gps.task import Task
 from vgp.model.plan import Action
 from vgp.model.problem import ProblemData
-from vgp.model.yamlio import YamlDoc, load_yaml
-from vgp.pddl import parse_domain, parse_problem, parse_problem_text, read_pddl
+from vgp.pddl import parse_problem, parse_problem_text, read_pddl
+from vgp.pddl.reader import OUTSIDE_SUBSET
 from vgp.planning import budget
+
+if TYPE_CHECKING:  # YAML loads with a scenario: a PDDL solve's start-up skips it
+    from vgp.model.yamlio import YamlDoc
 
 DOMAINS_DIR = Path(__file__).resolve().parent.parent.parent / "domains"
 
@@ -52,6 +57,8 @@ SCENARIO_LOADERS: dict[str, Callable[[YamlDoc], Scenario]] = {
 
 
 def load_scenario(path: str | Path) -> Scenario:
+    from vgp.model.yamlio import load_yaml
+
     doc = load_yaml(path)
     domain = doc.require("domain")
     loader = SCENARIO_LOADERS.get(str(domain))
@@ -73,7 +80,7 @@ def domain_file(name: str) -> Path:
 def domain_task(domain_path: Path) -> Task:
     """The domain's operators and types as an object-less task, read and checked once per
     process (scenarios, replanning and every later call of the same domain share it)."""
-    return task_from_up(parse_domain(domain_path))
+    return read_domain_task(domain_path)
 
 
 def task_from_data(domain_path: Path, data: ProblemData) -> Task:
@@ -103,6 +110,8 @@ class Problem:
     scenario: Scenario | None = None
     problem_path: Path | None = None
     _up: Any = field(default=None, repr=False)
+    # vgp's reader's refusal of PDDL outside the engine's subset, raised when the engine asks
+    _refused: InputError | None = field(default=None, repr=False)
 
     @classmethod
     def from_data(cls, domain_path: Path, data: ProblemData,
@@ -118,19 +127,36 @@ class Problem:
     def task(self) -> Task:
         """The engine's task (UnsupportedProblem where the engine cannot plan with it)."""
         if self._task is None:
+            if self._refused is not None:
+                raise UnsupportedProblem(self._refused.location_message())
             if self._up is None:
                 raise PlanningError("a problem needs a task or a unified-planning problem")
             self._task = task_from_up(self._up)
         return self._task
 
     @property
+    def engine_reads(self) -> bool:
+        """Whether the engine's task can be built (else only Fast Downward plans with it)."""
+        return self._refused is None
+
+    @property
     def read_by_up(self) -> bool:
-        """Whether unified-planning's problem is already read (PDDL inputs)."""
+        """Whether unified-planning reads this problem from files (PDDL inputs) rather than
+        from text written for it (scenarios)."""
+        return self._up is not None or self.problem_path is not None
+
+    @property
+    def up_read(self) -> bool:
+        """Whether unified-planning's problem is read already."""
         return self._up is not None
 
     def up_problem(self) -> Any:
-        """The full unified-planning problem (parsed from PDDL text when built from data)."""
+        """The full unified-planning problem, read when first asked for (Fast Downward,
+        ``--validate up``): vgp's own reader made the task."""
         if self._up is None:
+            if self.problem_path is not None and self.domain_path is not None:
+                self._up = parse_problem(self.domain_path, self.problem_path)
+                return self._up
             if self.data is None or self.domain_path is None:
                 raise PlanningError("no unified-planning problem for this input")
             self._up = _parse_text(self.domain_path, self.data.to_pddl())
@@ -141,7 +167,7 @@ class Problem:
         to the entries the plan's costs use: a board's full distance table is quadratic in its
         cells and reading it would dominate (8 s for 8x8), while every precondition, effect and
         goal is still checked in full."""
-        if self._up is not None or self.data is None or self.domain_path is None:
+        if self.read_by_up or self.data is None or self.domain_path is None:
             return self.up_problem()
         used = _cost_keys(self.task, plan)
         data = ProblemData(
@@ -180,8 +206,14 @@ def load(inputs: list[str] | list[Path], time_limit: float | None = None) -> Pro
         return load_scenario_problem(sc, time_limit)
     if len(inputs) == 2:
         budget.check_pddl_files([Path(p) for p in inputs], time_limit)
-        up = parse_problem(inputs[0], inputs[1])
-        return Problem(Path(inputs[0]), None, problem_path=Path(inputs[1]), _up=up)
+        try:
+            task = load_pddl(inputs[0], inputs[1])
+        except InputError as e:
+            if OUTSIDE_SUBSET not in e.message:
+                raise
+            # Fast Downward may plan with it (unified-planning reads it then); the engine not
+            return Problem(Path(inputs[0]), None, problem_path=Path(inputs[1]), _refused=e)
+        return Problem(Path(inputs[0]), task, problem_path=Path(inputs[1]))
     raise InputError("give a scenario file, or a domain and a problem file")
 
 

@@ -25,9 +25,10 @@ otherwise                                 ground, then dfs (with rules) or gbfs 
 from __future__ import annotations
 
 import math
+import re
 import time
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from vgp.errors import PlanningError
 from vgp.gps.engine import improve_plan
@@ -43,9 +44,11 @@ from vgp.planning.inputs import Problem
 from vgp.planning.options import PlanOptions
 from vgp.planning.outcome import Outcome, Status
 from vgp.planning.session import PlanningSession
-from vgp.planning.validate import validate
-from vgp.rules import RulePolicy
+from vgp.planning.validate import Verdict, validate
 from vgp.rules.ast import RuleSet
+
+if TYPE_CHECKING:  # the policy loads with a rule file (vgp.planning.session)
+    from vgp.rules.policy import RulePolicy
 
 # With rules and a clock, this share of the time limit is kept for the lifted descent, should
 # grounding or search not finish by then (a 3x4 bay under load: grounding took the whole
@@ -84,10 +87,11 @@ def plan(problem: Problem, options: PlanOptions | None = None,
     start = time.monotonic() if started is None else started
     deadline = None if options.time_limit is None else start + options.time_limit
     # Validation fits in the limit: its estimate is kept back from search and improvement.
-    # (a problem read by unified-planning is counted there: Fast Downward plans with PDDL
-    # that the engine's task cannot hold)
-    goals = len(problem.up_problem().goals) if problem.read_by_up else len(problem.task.goal)
-    reserve = 0.0 if not options.validate else budget.validation_reserve(
+    # (PDDL outside the engine's subset has no task: Fast Downward plans with it, and
+    # unified-planning, which reads it for Fast Downward, validates)
+    validator = options.validator if problem.engine_reads else "up"
+    goals = len(problem.task.goal) if problem.engine_reads else len(problem.up_problem().goals)
+    reserve = 0.0 if not options.validate or validator != "up" else budget.validation_reserve(
         _validation_estimate(problem, PLAN_STEPS_PER_GOAL * goals + 10), options.time_limit)
     search_deadline = None if deadline is None else deadline - reserve
     if options.planner != "gps":
@@ -99,7 +103,7 @@ def plan(problem: Problem, options: PlanOptions | None = None,
             raise UnsupportedProblem(f"{e} (Fast Downward plans with it: --planner fd)"
                                      ) from None
     if options.validate:
-        _validate(problem, out, deadline)
+        _validate(problem, out, deadline, validator)
     out.time_s = time.monotonic() - start
     return out
 
@@ -241,24 +245,23 @@ def _improve(problem: Problem, found: _Found, rules: RuleSet | None,
     return found
 
 
-def _validate(problem: Problem, out: Outcome, deadline: float | None = None) -> None:
-    """Unified-planning's verdict on a ground plan (lifted plans carry the replay's); the
-    reported cost is the validator's. Where its estimate does not fit in the time left, vgp's
-    task-level replay checks the plan instead, and ``validation`` says why."""
+def _validate(problem: Problem, out: Outcome, deadline: float | None = None,
+              validator: str = "vgp") -> None:
+    """The validator's verdict on a ground plan (lifted plans carry the replay's); the
+    reported cost is the validator's. ``"vgp"``: the task-level replay; ``"up"``:
+    unified-planning's, unless its estimate does not fit in the time left, where the replay
+    checks the plan instead and ``validation`` says why."""
     if not out.solved or out.extra.get("validated_by") == "vgp replay":
+        return
+    if validator == "vgp":
+        _replay(problem, out)
         return
     estimate = _validation_estimate(problem, len(out.plan))
     left = _left(deadline, math.inf)
-    if estimate > left:
-        ok, cost, why = replay(problem.task, out.plan)
-        out.valid = ok
-        out.extra["validated_by"] = "vgp replay"
+    if estimate > left and problem.engine_reads:
+        _replay(problem, out)
         out.extra["validation"] = (f"unified-planning's estimated {estimate:.2g} s did not fit "
                                    f"in the {left:.2g} s left")
-        if ok:
-            out.cost = cost
-        else:
-            out.status, out.message = Status.ERROR, f"invalid plan: {why}"
         return
     verdict = validate(problem.validation_problem(out.plan), out.plan)
     out.verdict, out.valid = verdict, verdict.valid
@@ -269,11 +272,27 @@ def _validate(problem: Problem, out: Outcome, deadline: float | None = None) -> 
         out.status, out.message = Status.ERROR, verdict.describe()
 
 
+def _replay(problem: Problem, out: Outcome) -> None:
+    ok, cost, why = replay(problem.task, out.plan)
+    step = re.match(r"step (\d+): (.*)", why)
+    out.verdict = Verdict(ok, cost if ok else None, int(step[1]) if step else None,
+                          step[2] if step else why)
+    out.valid = ok
+    out.extra["validated_by"] = "vgp replay"
+    if ok:
+        out.cost = cost
+    else:
+        out.status, out.message = Status.ERROR, f"invalid plan: {why}"
+
+
 def _validation_estimate(problem: Problem, steps: int) -> float:
     """unified-planning's estimated seconds to validate ``steps`` actions on ``problem``: a
-    problem read from PDDL is already read; one from data is written and read again."""
+    problem it read already costs the steps; PDDL files are read first (their bytes); one
+    from data is written and read again."""
     if problem.read_by_up:
-        return budget.validation_s(0, 0, steps)
+        files = [] if problem.up_read else [problem.domain_path, problem.problem_path]
+        return budget.validation_s(sum(p.stat().st_size for p in files if p is not None), 0,
+                                   steps)
     domain = problem.domain_path.stat().st_size if problem.domain_path else 0
     task = problem.task
     return budget.validation_s(domain, len(task.objects) + len(task.init) + len(task.goal)

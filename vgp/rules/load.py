@@ -32,17 +32,19 @@ Grammar (S-expressions; ``;`` starts a comment; names are case-insensitive)::
 
 from __future__ import annotations
 
+import functools
 from collections import ChainMap
 from collections.abc import Iterable, Mapping, MutableMapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 from vgp.errors import InputError
+from vgp.files import read_text
 from vgp.gps.task import Operator, is_subtype
 from vgp.rules import ast
 from vgp.rules.ast import Choice, GoalKind, Pattern, Rule, RuleSet, Term
-from vgp.rules.sexp import Node, Num, Pos, SList, Str, Sym, describe, read, read_file
+from vgp.rules.files import rules_for_domain as rules_for_domain  # its old home
+from vgp.rules.sexp import Node, Num, Pos, SList, Str, Sym, describe, read
 
 COMPARISONS = ("<", "<=", ">", ">=", "=", "!=")
 NUMERIC_HEADS = ("+", "-", "*", "/", "abs", "if", "minimum", "maximum", "sum", "count")
@@ -67,7 +69,7 @@ class Signature:
     operators: Mapping[str, Operator]
     constants: Mapping[str, str | None] = field(default_factory=dict)
 
-    @property
+    @functools.cached_property  # asked at every atom of a rule file
     def statics(self) -> frozenset[str]:
         """Predicates no operator changes: facts of the problem, never goals to pursue."""
         changed = {p[0] for op in self.operators.values() for p in (*op.add, *op.delete)}
@@ -95,26 +97,22 @@ class Signature:
 
 
 def domain_signature(domain_path: str | Path) -> Signature:
-    """The signature of a PDDL domain, read by unified-planning."""
-    from vgp.gps.from_up import task_from_up
-    from vgp.pddl import parse_domain
+    """The signature of a PDDL domain, read by vgp's reader (``either`` argument types
+    are untyped here: the rules' checks take any object there)."""
+    from vgp.gps.from_pddl import read_domain_file, task_from_pddl
 
-    up = parse_domain(domain_path)
-    task = task_from_up(up)
+    domain = read_domain_file(domain_path)
+    task = task_from_pddl(domain)
 
-    def type_name(t: Any) -> str | None:
-        return str(t.name) if t.is_user_type() else None
+    def type_name(t: str | tuple[str, ...]) -> str | None:
+        return None if isinstance(t, tuple) or (t == "object" and t not in task.type_parents) \
+            else t
 
-    predicates: dict[str, tuple[str | None, ...]] = {}
-    functions: dict[str, tuple[str | None, ...]] = {}
-    for fl in up.fluents:
-        params = tuple(type_name(p.type) for p in fl.signature)
-        if fl.type.is_bool_type():
-            predicates[fl.name] = params
-        elif fl.name != "total-cost":
-            functions[fl.name] = params
-    constants = {str(o.name): type_name(o.type) for o in up.all_objects}
-    return Signature(str(up.name), task.type_parents, predicates, functions,
+    predicates = {n: tuple(type_name(t) for t in args) for n, args in domain.predicates.items()}
+    functions = {n: tuple(type_name(t) for t in args) for n, args in domain.functions.items()
+                 if n != "total-cost"}
+    constants: dict[str, str | None] = {o: type_name(t) for o, t in domain.constants.items()}
+    return Signature(domain.name, task.type_parents, predicates, functions,
                      {op.name: op for op in task.operators}, constants)
 
 
@@ -348,7 +346,9 @@ class _Compiler:
         # Each variable ends at the most specific type that all branches allow (their join).
         self.var_types, self.var_where = dict(seen[0][0]), dict(seen[0][1])
         for types, where in seen[1:]:
-            for v, t in types.items():
+            # Only what differs: a variable of the same type in both needs no join (the
+            # table holds every variable of the file so far: hundreds in port.rules).
+            for v, t in types.items() - self.var_types.items():
                 cur = self.var_types.get(v, t)
                 joined = self.sig.join(cur, t)
                 if v not in self.var_types or joined != cur:
@@ -784,20 +784,18 @@ def load_rules_text(text: str, sig: Signature, path: str | Path | None = None) -
 
 
 def load_rules(path: str | Path, domain_path: str | Path) -> RuleSet:
-    """Read and check the rule file ``path`` against the PDDL domain ``domain_path``."""
-    sig = domain_signature(domain_path)
+    """Read and check the rule file ``path`` against the PDDL domain ``domain_path`` (what
+    an earlier run read of the same texts comes from the cache: :mod:`vgp.rules.cache`)."""
+    from vgp.pddl import read_pddl
+    from vgp.rules.cache import cached_rules
+
     p = Path(path)
-    return _Compiler(sig, p).file(read_file(p))
+    text = read_text(p)
+    domain_text, _ = read_pddl(Path(domain_path), "domain")
+
+    def build() -> RuleSet:
+        return _Compiler(domain_signature(domain_path), p).file(read(text, p))
+
+    return cached_rules([str(p).encode(), text.encode(), domain_text.encode()], build)
 
 
-def rules_for_domain(domain_path: str | Path) -> Path | None:
-    """The rule file that goes with a domain: ``<file stem>.rules`` beside it, else
-    ``<domain name>.rules`` beside it; None when there is neither."""
-    d = Path(domain_path)
-    candidate = d.with_suffix(".rules")
-    if candidate.is_file():
-        return candidate
-    from vgp.pddl import parse_domain
-
-    named = d.parent / f"{parse_domain(d).name}.rules"
-    return named if named.is_file() else None
