@@ -406,7 +406,15 @@ def test_a_message_quoting_a_line_break_stays_one_line(
     bad = write(tmp_path / "bad.pddl",
                 problem.replace("(:init", f"(:init (tru{char}ck x)", 1))
     message = refused(capsys, ["solve", GRIPPER / "domain.pddl", bad], bad)
-    assert ascii(char)[1:-1] in message
+    assert "'tru'" in message
+
+
+@pytest.mark.parametrize("char", ["\x0c", "\r", "\n", "\x85", "\u2028", "\x00"])
+def test_a_message_escapes_what_would_break_its_line(char: str) -> None:
+    from vgp.errors import InputError
+
+    line = InputError(f"bad name 'a{char}b'", "f.pddl", 3, 4).location_message()
+    assert line == f"f.pddl:3:4: bad name 'a{ascii(char)[1:-1]}b'" and len(line.splitlines()) == 1
 
 
 @pytest.mark.parametrize("number", ["1e309", "1" + "0" * 400, "-2e16"])

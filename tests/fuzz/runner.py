@@ -23,7 +23,9 @@ from pathlib import Path
 EXIT_TRACEBACK = 97  # an exception escaped main()
 EXIT_MEMORY = 98  # MemoryError escaped main() (the address-space limit was hit)
 
-MEMORY_LIMIT = 2 << 30  # bytes of address space per case: /dev/zero reads stop well before
+# bytes of address space per case beyond what the warm parent maps already (a pytest worker
+# that imported MuJoCo and matplotlib maps more than 2 GB): /dev/zero reads stop well before
+MEMORY_LIMIT = 2 << 30
 # Kernel wait channels of a process blocked opening or reading a FIFO: seen there, a child is
 # stuck for good (nothing writes), whatever the machine's speed.
 FIFO_WAITS = frozenset({"wait_for_partner", "fifo_open", "pipe_read", "pipe_wait"})
@@ -79,11 +81,21 @@ def preload() -> None:
         parse_domain(domain)
 
 
+def _mapped() -> int:
+    """Bytes of address space this process maps (``VmSize``)."""
+    with open("/proc/self/status", encoding="ascii") as f:
+        for line in f:
+            if line.startswith("VmSize:"):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
 def _child(argv: list[str], out: int, err: int, cwd: str, memory: int, cpu: int) -> None:
     try:
         os.setpgid(0, 0)
         os.chdir(cwd)
-        resource.setrlimit(resource.RLIMIT_AS, (memory, memory))
+        limit = _mapped() + memory
+        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
         resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 5))  # SIGXCPU, then SIGKILL
         os.dup2(out, 1)
         os.dup2(err, 2)
