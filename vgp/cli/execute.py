@@ -236,6 +236,9 @@ def goal_lines(scenario: Scenario, report: AnyReport) -> list[str]:
 def run_execute(args: argparse.Namespace) -> int:
     """The ``execute`` command; see :func:`add_parser`."""
     wall0 = time.perf_counter()
+    # the simulator (MuJoCo, Pinocchio: seconds) is start-up, not the input's time
+    import vgp.exec.events
+    import vgp.exec.executor  # noqa: F401
     from vgp.model.mixed_pieces import MixedPiecesScenario
     from vgp.model.port import PortScenario
     from vgp.planning import load_scenario
