@@ -234,3 +234,20 @@ def test_run_honours_the_whole_command_limit_and_refuses_improve_beyond_it(
     code, out, _ = run(capsys, "run", "--symbolic", str(TINY), "--db", db,
                        "--time-limit", "60", "--plan-time-limit", "5", "--json")
     assert code == 0 and json.loads(out)["success"]
+
+
+def test_run_prepares_within_the_planner_cap_and_the_command_limit(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from vgp.replan.domain import Adapter
+
+    asked: list[float | None] = []
+    monkeypatch.setattr(Adapter, "prepare", lambda self, limit=None: asked.append(limit))
+    db = str(tmp_path / "p.sqlite")
+    assert run(capsys, "run", "--symbolic", str(TINY), "--db", db)[0] == 0
+    assert run(capsys, "run", "--symbolic", str(TINY), "--db", db, "--time-limit", "30")[0] == 0
+    # the default per-call cap (10 s), then the same cut to what 30 s leave
+    assert asked[0] == 10.0 and asked[1] is not None and asked[1] <= 10.0
+    assert run(capsys, "run", "--symbolic", str(TINY), "--db", db, "--time-limit", "5",
+               "--plan-time-limit", "60")[0] == 0
+    assert asked[2] is not None and asked[2] <= 5.0

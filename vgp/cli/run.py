@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -78,7 +79,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         # Imports, the domain, its rules and the first grounding before the first step: a
         # start from the plan base would otherwise pay for them in its first decision.
-        adapter.prepare(args.time_limit)
+        # (a planner call like any other: its cap, cut to what the command's limit leaves)
+        adapter.prepare(args.plan_time_limit if deadline is None else
+                        max(min(args.plan_time_limit, deadline - time.monotonic()), 1e-3))
         try:
             report = run_episode(adapter, world, replanner, monitor=monitor, deadline=deadline)
         finally:
