@@ -31,6 +31,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported (headless
 import argparse
 import math
 import random
+import sys
 import tempfile
 import time
 from collections import Counter
@@ -48,10 +49,12 @@ from vgp.exec.port_moves import port_move
 from vgp.exec.reach import port_reach_problems
 from vgp.exec.sim import Simulation
 from vgp.model.brp import read_caserta
-from vgp.model.mixed_pieces import cell_name, generate
-from vgp.model.plan import Action
+from vgp.model.mixed_pieces import generate
 from vgp.model.port import PortScenario, generate_port, port_scenario_to_yaml
 from vgp.planning import PlanOptions, load, plan
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from bench.exec_sim import random_pick_place
 
 ROOT = Path(__file__).resolve().parents[1]
 DEEP_MM = 1.0
@@ -164,17 +167,7 @@ def run_board(seed: int, n: int, tally: Tally) -> None:
     wall = 0.0
     s0 = sim.data.time
     for _ in range(n):
-        full = [(r, c) for r, row in enumerate(expected) for c, t in enumerate(row) if t]
-        empty = [(r, c) for r, row in enumerate(expected) for c, t in enumerate(row) if not t]
-        src, dst = rng.choice(full), rng.choice(empty)
-        letter = expected[src[0]][src[1]] or ""
-        arm = sim.arm_cell or src
-        actions = [
-            Action("move-arm", (cell_name(arm), cell_name(src))),
-            Action("pick", (letter.lower(), cell_name(src))),
-            Action("move-arm", (cell_name(src), cell_name(dst))),
-            Action("place", (letter.lower(), cell_name(dst))),
-        ]
+        src, dst, letter, actions = random_pick_place(expected, sim.arm_cell, rng)
         tally.pick_places += 1
         for a in actions:
             before = sim.body_poses()

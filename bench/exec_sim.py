@@ -21,13 +21,14 @@ import argparse
 import random
 import statistics
 import time
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
 
 from vgp.exec.scene import TOP_CAMERA
 from vgp.exec.sim import Simulation
-from vgp.model.mixed_pieces import cell_name, generate
+from vgp.model.mixed_pieces import Cell, cell_name, generate
 from vgp.model.plan import Action
 
 BOARD = {"rows": 5, "cols": 5, "blocks": 12}
@@ -48,6 +49,23 @@ def idle_rtf(seed: int, sleep: bool, seconds: float = 10.0) -> float:
     return (sim.data.time - s0) / (time.perf_counter() - t0)
 
 
+def random_pick_place(grid: Sequence[Sequence[str | None]], arm: Cell | None,
+                      rng: random.Random) -> tuple[Cell, Cell, str, list[Action]]:
+    """A random block moved to a random empty cell: (source, target, letter, the four steps
+    from the arm's cell, or from the source when the arm is nowhere yet)."""
+    full = [(r, c) for r, row in enumerate(grid) for c, t in enumerate(row) if t]
+    empty = [(r, c) for r, row in enumerate(grid) for c, t in enumerate(row) if not t]
+    src, dst = rng.choice(full), rng.choice(empty)
+    letter = grid[src[0]][src[1]] or ""
+    start = arm or src
+    return src, dst, letter, [
+        Action("move-arm", (cell_name(start), cell_name(src))),
+        Action("pick", (letter.lower(), cell_name(src))),
+        Action("move-arm", (cell_name(src), cell_name(dst))),
+        Action("place", (letter.lower(), cell_name(dst))),
+    ]
+
+
 def pick_and_places(seed: int, sleep: bool, n: int) -> tuple[float, list[float], list[str]]:
     sim = make_sim(seed, sleep)
     sim.settle(1.0)  # let the boxes come to rest (and fall asleep) as between real steps
@@ -58,17 +76,7 @@ def pick_and_places(seed: int, sleep: bool, n: int) -> tuple[float, list[float],
     step = 0
     for _ in range(n):
         ws = sim.world_state()
-        full = [(r, c) for r, row in enumerate(ws.grid) for c, t in enumerate(row) if t]
-        empty = [(r, c) for r, row in enumerate(ws.grid) for c, t in enumerate(row) if not t]
-        src, dst = rng.choice(full), rng.choice(empty)
-        letter = ws.grid[src[0]][src[1]] or ""
-        arm = sim.arm_cell or src
-        actions = [
-            Action("move-arm", (cell_name(arm), cell_name(src))),
-            Action("pick", (letter.lower(), cell_name(src))),
-            Action("move-arm", (cell_name(src), cell_name(dst))),
-            Action("place", (letter.lower(), cell_name(dst))),
-        ]
+        _, _, _, actions = random_pick_place(ws.grid, sim.arm_cell, rng)
         t0, s0 = time.perf_counter(), sim.data.time
         for a in actions:
             res = sim.execute(step, a)

@@ -8,7 +8,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +20,7 @@ from vgp.errors import InputError
 def cmd_run(args: argparse.Namespace) -> int:
     from vgp.cli.labels import label_mapping
     from vgp.planning import load_scenario
-    from vgp.planning.budget import check_file, start_clock
+    from vgp.planning.budget import check_file, cut_to, start_clock
     from vgp.replan.disturb import Schedule, load_events
     from vgp.replan.domain import adapter_for
     from vgp.replan.learning import TIME_WEIGHT_MM_PER_S, Learner
@@ -80,8 +79,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         # Imports, the domain, its rules and the first grounding before the first step: a
         # start from the plan base would otherwise pay for them in its first decision.
         # (a planner call like any other: its cap, cut to what the command's limit leaves)
-        adapter.prepare(args.plan_time_limit if deadline is None else
-                        max(min(args.plan_time_limit, deadline - time.monotonic()), 1e-3))
+        adapter.prepare(cut_to(args.plan_time_limit, deadline))
         try:
             report = run_episode(adapter, world, replanner, monitor=monitor, deadline=deadline)
         finally:

@@ -58,6 +58,15 @@ def start_clock(up: bool = False) -> float:
     return time.monotonic()
 
 
+def cut_to(limit: float | None, deadline: float | None) -> float | None:
+    """``limit`` [s] cut to what is left until ``deadline`` (``time.monotonic()``; None:
+    no deadline), at least a millisecond, so that a call still ends in its own timeout."""
+    if deadline is None:
+        return limit
+    left = max(deadline - time.monotonic(), 1e-3)
+    return left if limit is None else min(limit, left)
+
+
 def _refuse(what: str, seconds: float, nbytes: float, time_limit: float | None,
             path: Path | None) -> None:
     """An InputError when ``seconds`` exceed the limit or ``nbytes`` the memory cap."""

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from vgp.errors import InputError
+from vgp.planning.budget import cut_to
 from vgp.replan.disturb import Schedule
 from vgp.replan.domain import Adapter, MixedAdapter, PortAdapter
 from vgp.replan.learning import ALTERNATIVES, TIME_WEIGHT_MM_PER_S, Learner
@@ -199,7 +200,7 @@ def run_experiment(
             # Ground the scenario once, untimed: the planner keeps groundings across calls,
             # and the first policy must not pay for what the others reuse.
             warm = scenario_for(domain, cfg, e % max(1, cfg.scenarios))
-            warm.plan(warm.initial(), None, _cut(cfg.time_limit, deadline))
+            warm.plan(warm.initial(), None, cut_to(cfg.time_limit, deadline))
             for policy in cfg.policies:
                 adapter = scenario_for(domain, cfg, e % max(1, cfg.scenarios))
                 schedule = Schedule(domain, (), cfg.events, cfg.seed * 100_003 + e)
@@ -237,10 +238,6 @@ def run_experiment(
 
 def _past(deadline: float | None) -> bool:
     return deadline is not None and time.monotonic() >= deadline
-
-
-def _cut(limit: float, deadline: float | None) -> float:
-    return limit if deadline is None else max(min(limit, deadline - time.monotonic()), 1e-3)
 
 
 def _stopped(done: int, total: int) -> str:

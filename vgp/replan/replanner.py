@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from vgp.model.plan import Action, parse_action
+from vgp.planning.budget import cut_to
 from vgp.replan.domain import ActionError, Adapter, PlanResult
 from vgp.replan.effort import QUERY_S
 from vgp.replan.learning import MIN_SAMPLES, TIME_WEIGHT_MM_PER_S, Learner, total_cost
@@ -133,9 +134,7 @@ class Replanner:
         if target is not None and limit is not None:
             # A repair or a bridge is meant to be short; a long search for one does not pay.
             limit = min(limit, REPAIR_TIME_LIMIT_S)
-        if self.deadline is not None:
-            left = max(self.deadline - time.monotonic(), 1e-3)
-            limit = left if limit is None else min(limit, left)
+        limit = cut_to(limit, self.deadline)
         res = self.adapter.plan(state, target, limit)
         self.planning_s += res.time_s
         self.planning_wall_s += res.wall_s
