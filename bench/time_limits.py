@@ -3,9 +3,9 @@ every case should return within the limit plus start-up.
 
     .venv/bin/python bench/time_limits.py [--limit S] [--only NAME,...] [--keep DIR]
 
-Per case: the exit code, the wall time of the whole process, the start-up (a process that
-imports what the command imports and nothing else: ``vgp.cli.main`` and, for commands that
-plan, unified-planning; run just before the case, so that it sees the same load), the overrun
+Per case: the exit code, the wall time of the whole process, the start-up (the same command
+run with ``VGP_EXIT_AT_CLOCK=1``: it exits where its clock starts, after the interpreter, its
+imports and its arguments; run just before the case, so that it sees the same load), the overrun
 beyond the limit (wall - start-up - limit), the same three in CPU seconds of the child (less
 sensitive to the machine's load than wall time, which a shared machine makes noisy), and the line
 the command printed (stderr's last line; for ``--json`` the status, time_s and validator).
@@ -28,9 +28,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 VGP = [sys.executable, "-m", "vgp.cli"]
-PLAN_STARTUP = ("import vgp.cli.main; from vgp.planning.budget import start_clock; "
-                "start_clock()")
-LIGHT_STARTUP = "import vgp.cli.main; import vgp.planning"
 
 
 def _board(path: Path, rows: int, cols: int) -> Path:
@@ -47,12 +44,15 @@ def _port(path: Path, max_height: int) -> Path:
     return path
 
 
-def _run(argv: list[str], timeout: float) -> tuple[int, float, float, str, str]:
-    """(exit code, wall seconds, CPU seconds of the child, stdout, stderr)."""
+def _run(argv: list[str], timeout: float, startup: bool = False
+         ) -> tuple[int, float, float, str, str]:
+    """(exit code, wall seconds, CPU seconds of the child, stdout, stderr); ``startup``: the
+    command stops where its clock would start."""
     t0 = time.monotonic()
     with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
         p = subprocess.Popen(argv, stdout=out, stderr=err, text=True,
-                             env={**os.environ, "PYTHONPATH": str(ROOT)})
+                             env={**os.environ, "PYTHONPATH": str(ROOT),
+                                  **({"VGP_EXIT_AT_CLOCK": "1"} if startup else {})})
         while True:
             pid, status, usage = os.wait4(p.pid, os.WNOHANG)
             if pid:
@@ -87,8 +87,8 @@ def _line(stdout: str, stderr: str) -> str:
     return (lines[-1] if lines else stdout[:80]).strip()[:150]
 
 
-def cases(tmp: Path, limit: str) -> list[tuple[str, list[str], bool]]:
-    """(name, vgp arguments, plans: whether start-up includes unified-planning)."""
+def cases(tmp: Path, limit: str) -> list[tuple[str, list[str]]]:
+    """(name, vgp arguments)."""
     gen = [*VGP, "generate", "mixed-pieces"]
     for rows, cols, blocks, name in ((8, 8, 20, "b8"), (30, 30, 100, "b30"),
                                      (200, 200, 10000, "b200")):
@@ -103,46 +103,42 @@ def cases(tmp: Path, limit: str) -> list[tuple[str, list[str], bool]]:
     ipc = ROOT / "benchmarks/ipc"
     solve = ["solve", "--json", "--time-limit", limit]
     export = ["export-pddl", "--time-limit", limit, "-o", str(tmp / "out.pddl")]
-    out: list[tuple[str, list[str], bool]] = [
-        ("tiny", [*solve, str(ROOT / "problems/mixed_pieces/tiny.yaml")], True),
-        ("tiny --anytime", [*solve, "--anytime", str(ROOT / "problems/mixed_pieces/tiny.yaml")],
-         True),
-        ("8x8 --anytime", [*solve, "--anytime", str(tmp / "b8.yaml")], True),
-        ("port small", [*solve, str(ROOT / "problems/port/small.yaml")], True),
-        ("port small --anytime", [*solve, "--anytime", str(ROOT / "problems/port/small.yaml")],
-         True),
-        ("port max_height 100", [*solve, str(_port(tmp / "ph100.yaml", 100))], True),
-        ("port max_height 1e8", [*solve, str(_port(tmp / "ph1e8.yaml", 100_000_000))], True),
-        ("caserta 10x10", [*solve, str(caserta)], True),
-        ("empty 100x100", [*solve, str(e100)], True),
-        ("empty 300x300", [*solve, str(e300)], True),
-        ("empty 500x500", [*solve, str(e500)], True),
-        ("empty 1x5000", [*solve, str(e1x5000)], True),
-        ("200x200 10000 blocks", [*solve, str(tmp / "b200.yaml")], True),
+    out: list[tuple[str, list[str]]] = [
+        ("tiny", [*solve, str(ROOT / "problems/mixed_pieces/tiny.yaml")]),
+        ("tiny --anytime", [*solve, "--anytime", str(ROOT / "problems/mixed_pieces/tiny.yaml")]),
+        ("8x8 --anytime", [*solve, "--anytime", str(tmp / "b8.yaml")]),
+        ("port small", [*solve, str(ROOT / "problems/port/small.yaml")]),
+        ("port small --anytime", [*solve, "--anytime", str(ROOT / "problems/port/small.yaml")]),
+        ("port max_height 100", [*solve, str(_port(tmp / "ph100.yaml", 100))]),
+        ("port max_height 1e8", [*solve, str(_port(tmp / "ph1e8.yaml", 100_000_000))]),
+        ("caserta 10x10", [*solve, str(caserta)]),
+        ("empty 100x100", [*solve, str(e100)]),
+        ("empty 300x300", [*solve, str(e300)]),
+        ("empty 500x500", [*solve, str(e500)]),
+        ("empty 1x5000", [*solve, str(e1x5000)]),
+        ("200x200 10000 blocks", [*solve, str(tmp / "b200.yaml")]),
         ("ipc blocks-15", [*solve, str(ipc / "blocks/domain.pddl"),
-                           str(ipc / "blocks/probBLOCKS-15-0.pddl")], True),
+                           str(ipc / "blocks/probBLOCKS-15-0.pddl")]),
         ("ipc logistics-12", [*solve, str(ipc / "logistics00/domain.pddl"),
-                              str(ipc / "logistics00/problogistics-12-0.pddl")], True),
-        ("ipc depot 5", [*solve, str(ipc / "depot/domain.pddl"), str(ipc / "depot/pfile5.pddl")],
-         True),
+                              str(ipc / "logistics00/problogistics-12-0.pddl")]),
+        ("ipc depot 5", [*solve, str(ipc / "depot/domain.pddl"), str(ipc / "depot/pfile5.pddl")]),
         ("ipc gripper 20", [*solve, "--anytime", str(ipc / "gripper/domain.pddl"),
-                            str(ipc / "gripper/prob20.pddl")], True),
-        ("export 30x30", [*export, str(tmp / "b30.yaml")], False),
-        ("export 100x100", [*export, str(e100)], False),
-        ("export 300x300", [*export, str(e300)], False),
-        ("export 500x500", [*export, str(e500)], False),
-        ("export 1x5000", [*export, str(e1x5000)], False),
-        ("export port 1e8", [*export, str(tmp / "ph1e8.yaml")], False),
+                            str(ipc / "gripper/prob20.pddl")]),
+        ("export 30x30", [*export, str(tmp / "b30.yaml")]),
+        ("export 100x100", [*export, str(e100)]),
+        ("export 300x300", [*export, str(e300)]),
+        ("export 500x500", [*export, str(e500)]),
+        ("export 1x5000", [*export, str(e1x5000)]),
+        ("export port 1e8", [*export, str(tmp / "ph1e8.yaml")]),
         ("run --symbolic 30x30", ["run", "--symbolic", "--json", "--time-limit", limit,
-                                  "--db", str(tmp / "run.sqlite"), str(tmp / "b30.yaml")], True),
+                                  "--db", str(tmp / "run.sqlite"), str(tmp / "b30.yaml")]),
         ("run --symbolic port", ["run", "--symbolic", "--json", "--time-limit", limit,
                                  "--db", str(tmp / "runp.sqlite"),
-                                 str(ROOT / "problems/port/small.yaml")], True),
+                                 str(ROOT / "problems/port/small.yaml")]),
         ("experiment 20 episodes", ["experiment", "--symbolic", "--episodes", "20",
-                                    "--time-limit", limit, "--db", str(tmp / "exp.sqlite")],
-         True),
+                                    "--time-limit", limit, "--db", str(tmp / "exp.sqlite")]),
         ("execute demo (MuJoCo)", ["execute", "--json", "--time-limit", limit,
-                                   str(ROOT / "problems/mixed_pieces/demo.yaml")], True),
+                                   str(ROOT / "problems/mixed_pieces/demo.yaml")]),
     ]
     return out
 
@@ -163,9 +159,8 @@ def main() -> None:
         print(f"{'case':22} {'exit':>4} {'wall':>6} {'start':>6} {'over':>6} {'cpu':>5} "
               f"{'cstart':>6} {'cover':>6}  line")
         worst = cworst = -math.inf
-        for name, argv, plans in chosen:
-            _, base, cbase, _, _ = _run([sys.executable, "-c",
-                                         PLAN_STARTUP if plans else LIGHT_STARTUP], 120)
+        for name, argv in chosen:
+            _, base, cbase, _, _ = _run([*VGP, *argv], 120, startup=True)
             code, wall, cpu, stdout, stderr = _run([*VGP, *argv], 120)
             over, cover = wall - base - limit, cpu - cbase - limit
             worst, cworst = max(worst, over), max(cworst, cover)

@@ -82,11 +82,11 @@ def test_a_board_file_too_large_to_read_in_the_limit_is_refused_before_reading(
     path = board(tmp_path, 500, 500)
     size = path.stat().st_size
     for command in (["solve"], ["export-pddl"]):
-        code, _, err = run(capsys, *command, "--time-limit", "1", str(path))
+        code, _, err = run(capsys, *command, "--time-limit", "0.1", str(path))
         assert code == 2
         assert one_line(err) == (f"{path}: a scenario of {size:,} bytes needs about "
                                  f"{size * budget.YAML_S_PER_BYTE:.3g} s to read; the time "
-                                 "limit is 1 s")
+                                 "limit is 0.1 s")
 
 
 def test_a_rule_file_that_cannot_be_read_in_what_loading_leaves_is_refused(
@@ -251,3 +251,53 @@ def test_run_prepares_within_the_planner_cap_and_the_command_limit(
     assert run(capsys, "run", "--symbolic", str(TINY), "--db", db, "--time-limit", "5",
                "--plan-time-limit", "60")[0] == 0
     assert asked[2] is not None and asked[2] <= 5.0
+
+
+# What each command needs before its clock starts: imported then, it is start-up (the same
+# for every input), not part of the time limit.
+_AT_CLOCK = """
+import sys
+import vgp.planning.budget as budget
+from vgp.cli import main
+
+def clock(up=False):
+    print(" ".join(sorted(sys.modules)))
+    raise SystemExit(0)
+
+budget.start_clock = clock
+main(sys.argv[1:])
+"""
+
+
+@pytest.mark.parametrize("argv, needed", [
+    (["experiment", "--symbolic", "--episodes", "1"], ["vgp.replan.planbase", "numpy"]),
+    (["experiment", "--episodes", "1"], ["vgp.replan.sim_world", "mujoco"]),
+    (["run", "problems/mixed_pieces/tiny.yaml"], ["vgp.replan.sim_world", "mujoco"]),
+    (["run", "--symbolic", "problems/mixed_pieces/tiny.yaml"], ["vgp.replan.symbolic"]),
+    (["execute", "problems/mixed_pieces/tiny.yaml"], ["vgp.exec.executor", "mujoco"]),
+    (["export-pddl", "problems/mixed_pieces/tiny.yaml"], ["vgp.planning"]),
+])
+def test_a_command_imports_what_it_needs_before_its_clock_starts(argv: list[str],
+                                                                 needed: list[str]) -> None:
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _AT_CLOCK, *argv], cwd=ROOT, text=True,
+                         capture_output=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    at_clock = set(out.stdout.split())
+    assert [m for m in needed if m not in at_clock] == []
+
+
+def test_exit_at_clock_stops_a_command_where_its_clock_would_start(tmp_path: Path) -> None:
+    import os
+    import subprocess
+    import sys
+
+    db = tmp_path / "plans.sqlite"
+    out = subprocess.run([sys.executable, "-m", "vgp.cli", "run", "--symbolic", "--db", str(db),
+                          "problems/mixed_pieces/tiny.yaml"], cwd=ROOT, text=True,
+                         capture_output=True, timeout=120,
+                         env={**os.environ, budget.EXIT_AT_CLOCK: "1"})
+    assert (out.returncode, out.stdout, out.stderr) == (0, "", "")
+    assert not db.exists()  # nothing of the run's own work was done

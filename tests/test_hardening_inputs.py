@@ -435,3 +435,24 @@ def _exported(scenario: Path) -> str:
     done = subprocess.run([sys.executable, "-m", "vgp.cli", "export-pddl", str(scenario)],
                           capture_output=True, text=True, check=True)
     return done.stdout
+
+
+def test_libyaml_reads_every_shipped_scenario_as_pyyaml_does() -> None:
+    """The scenario reader parses with libyaml (C; a 200x200 board 60x faster) under PyYAML's
+    composer: the same data and positions as PyYAML's pure-Python loader."""
+    import yaml
+
+    from vgp.model import yamlio
+
+    if not yaml.__with_libyaml__:
+        pytest.skip("this PyYAML is built without libyaml")
+    files = sorted(ROOT.glob("problems/**/*.yaml"))
+    assert len(files) >= 5
+    for path in files:
+        doc = yamlio.load_yaml(path)
+        pure = yaml.SafeLoader(path.read_text(encoding="utf-8"))
+        node = pure.get_single_node()
+        assert doc.data == pure.construct_document(node), path
+        for key, value in node.value:
+            assert doc.position(key.value) == (value.start_mark.line + 1,
+                                               value.start_mark.column + 1), (path, key.value)

@@ -19,7 +19,7 @@ from vgp.model.plan import Action
 from vgp.planning import domain_file, load, task_from_data
 from vgp.rules import RulePolicy, ast, load_rules
 from vgp.rules.ast import RuleSet
-from vgp.rules.lifted import LiftedPlanner, LiftedState, plan_lifted
+from vgp.rules.lifted import LiftedPlanner, LiftedState, plan_lifted, plan_lifted_anytime
 from vgp.rules.lifted.nearest import Minimiser
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -104,6 +104,26 @@ def test_time_limit_stops_the_descent(rules: RuleSet) -> None:
     task = task_from_data(MIXED, generate(30, 30, 200, 12, seed=2).problem())
     res = plan_lifted(task, rules, time_limit=0.0)
     assert res.status == "timeout" and res.plan == []
+    # the limit covers the planner's set-up, which a 200x200 board's 88,000 facts make long
+    assert res.message == "gave up at the time limit (while setting up)"
+
+
+def test_time_limit_in_the_set_up_keeps_the_anytime_incumbent(rules: RuleSet) -> None:
+    task = task_from_data(MIXED, generate(8, 8, 20, 6, seed=2).problem())
+    first = plan_lifted(task, rules)
+    res = plan_lifted_anytime(task, rules, 0.0, incumbent=first.plan)
+    assert (res.status, res.plan, res.cost, res.valid) == ("solved", first.plan, first.cost, True)
+    assert plan_lifted_anytime(task, rules, 0.0).status == "timeout"
+
+
+def test_objects_of_a_type_include_its_subtypes_in_declaration_order() -> None:
+    from vgp.gps.task import Task
+
+    task = Task("t", "d", (), {"a": "x", "b": "y", "c": "z", "d": None, "e": "y"},
+                {"x": "object", "y": "x", "z": None}, frozenset(), ())
+    assert task.objects_of("x") == ("a", "b", "e") and task.objects_of("y") == ("b", "e")
+    assert task.objects_of("object") == ("a", "b", "e") and task.objects_of("z") == ("c",)
+    assert task.objects_of(None) == ("a", "b", "c", "d", "e") and task.objects_of("w") == ()
 
 
 def test_ground_size_picks_lifted_for_large_boards() -> None:

@@ -79,3 +79,23 @@ def test_ik_failure_during_the_run_is_a_step_result(monkeypatch: pytest.MonkeyPa
     assert "12.30 mm" in last.message
     assert report.final_state.held == "X" and not report.goal_reached
     json.dumps(report.as_dict(), allow_nan=False)
+
+
+def test_no_step_starts_that_would_end_past_the_deadline(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Steps of 0.3 s against a deadline at 1.0 s: the fourth would start at 0.9 and end at
+    1.2, so it is not started (the first step's length is known only after it)."""
+    from types import SimpleNamespace
+
+    from vgp.exec import executor
+    from vgp.exec.physics import SimOptions, StepResult
+
+    now = [0.0]
+    monkeypatch.setattr(executor.time, "monotonic", lambda: now[0])
+
+    def step(i: int, action: Any) -> StepResult:
+        now[0] += 0.3
+        return StepResult(i, str(action), True, "", 0.0, 0.3, 0.3, 0.0)
+
+    sim = SimpleNamespace(options=SimOptions(deadline=1.0))
+    results = executor._run(sim, step, PLAN, None, [], True, None)  # type: ignore[arg-type]
+    assert [r.index for r in results] == [0, 1, 2]

@@ -243,7 +243,9 @@ def run_execute(args: argparse.Namespace) -> int:
     from vgp.model.port import PortScenario
     from vgp.planning import load_scenario
     from vgp.planning.budget import start_clock
+    from vgp.planning.inputs import import_scenario_readers
 
+    import_scenario_readers(rules=not args.plan)
     started = start_clock()
     scenario = load_scenario(args.scenario)
     if not isinstance(scenario, MixedPiecesScenario | PortScenario):

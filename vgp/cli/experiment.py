@@ -16,7 +16,9 @@ from vgp.errors import InputError
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
+    from vgp.cli.progress import Bar
     from vgp.planning.budget import start_clock
+    from vgp.planning.inputs import import_scenario_readers
     from vgp.replan.experiment import (
         DOMAINS,
         Config,
@@ -25,7 +27,16 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         symbolic_world,
     )
     from vgp.replan.learning import TIME_WEIGHT_MM_PER_S
+    from vgp.replan.planbase import PlanBase  # numpy: start-up, before the clock
+    from vgp.vision import compare  # noqa: F401  (every step's dm: OpenCV)
 
+    import_scenario_readers()
+    if not args.symbolic:
+        try:  # the simulator is start-up too; and fail before the first episode, cleanly
+            import vgp.replan.sim_world  # noqa: F401
+        except ImportError as e:
+            raise InputError(f"the simulated world is not available ({e}); use --symbolic"
+                             ) from None
     started = start_clock()
     deadline = None if args.time_limit is None else started + args.time_limit
     if args.episodes < 1:
@@ -53,14 +64,6 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
         make_folder(args.report)
     factory = symbolic_world if args.symbolic else sim_world
-    if not args.symbolic:
-        try:  # fail before the first episode, cleanly
-            import vgp.replan.sim_world  # noqa: F401
-        except ImportError as e:
-            raise InputError(f"the simulated world is not available ({e}); use --symbolic"
-                             ) from None
-
-    from vgp.cli.progress import Bar
 
     runs = cfg.episodes * len(cfg.domains) * len(cfg.policies)
     with Bar(args, runs, "episodes") as bar:
@@ -70,8 +73,6 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             bar.advance()
 
         with tempfile.TemporaryDirectory(prefix="vgp-exp-") as tmp:
-            from vgp.replan.planbase import PlanBase
-
             path = Path(args.db) if args.db else Path(tmp) / "plans.sqlite"
             with PlanBase(path) as base:
                 result = run_experiment(cfg, base, factory, progress, deadline)

@@ -17,9 +17,9 @@ EXPORT_CAP_BYTES = 10**9  # = vgp.planning.budget.EXPORT_CAP_BYTES, not imported
 
 
 def cmd_export_pddl(args: argparse.Namespace) -> int:
-    started = time.monotonic()
     from vgp.planning import budget, load_scenario
 
+    started = budget.start_clock()
     budget.check_file(args.scenario, args.time_limit)
     sc = load_scenario(args.scenario)
     budget.check_scenario(sc, args.time_limit)

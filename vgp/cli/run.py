@@ -21,6 +21,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from vgp.cli.labels import label_mapping
     from vgp.planning import load_scenario
     from vgp.planning.budget import check_file, cut_to, start_clock
+    from vgp.planning.inputs import import_scenario_readers
     from vgp.replan.disturb import Schedule, load_events
     from vgp.replan.domain import adapter_for
     from vgp.replan.learning import TIME_WEIGHT_MM_PER_S, Learner
@@ -29,6 +30,18 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     if args.symbolic and args.video:
         raise InputError("--video needs the simulation: drop --symbolic")
+    # the world's modules (the simulation's: MuJoCo, Pinocchio) are start-up, not the run's
+    import_scenario_readers()
+    import vgp.replan.planbase
+    import vgp.vision.compare  # noqa: F401  (every step's dm: OpenCV)
+    if args.symbolic:
+        from vgp.replan.symbolic import SymbolicWorld
+    else:
+        try:
+            from vgp.replan.sim_world import SimWorld
+        except ImportError as e:
+            raise InputError(f"the simulated world is not available ({e}); use --symbolic"
+                             ) from None
     started = start_clock()
     check_file(args.scenario, args.time_limit)
     deadline = None if args.time_limit is None else started + args.time_limit
@@ -48,15 +61,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     weight = TIME_WEIGHT_MM_PER_S if args.time_weight is None else args.time_weight
     world: Any
     if args.symbolic:
-        from vgp.replan.symbolic import SymbolicWorld
-
         world = SymbolicWorld(adapter, schedule)
     else:
-        try:
-            from vgp.replan.sim_world import SimWorld
-        except ImportError as e:
-            raise InputError(f"the simulated world is not available ({e}); use --symbolic"
-                             ) from None
         world = SimWorld(adapter.scenario, events, args.seed, args.events, args.video)
     with open_base(args.db) as base:
         prefix = "paper." if args.policy == "paper" else ""

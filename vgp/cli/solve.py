@@ -29,8 +29,11 @@ def cmd_solve(args: argparse.Namespace) -> int:
     from vgp.model.plan import format_plan
     from vgp.planning import load, plan
     from vgp.planning.budget import start_clock
+    from vgp.planning.inputs import import_scenario_readers
     from vgp.planning.plan import check_fits
 
+    if len(args.inputs) == 1:
+        import_scenario_readers(rules=args.planner == "gps" and not args.no_rules)
     # the limit and time_s: all but start-up (unified-planning's import where it is used)
     started = start_clock(up=args.planner != "gps" or args.validate == "up")
     problem, options = load(args.inputs, args.time_limit), options_from(args, started)

@@ -145,8 +145,10 @@ def _run(
         observer.started(sim)
     results: list[StepResult] = []
     deadline = sim.options.deadline
+    longest = 0.0  # [s] wall: a step is not started where one this long would pass the deadline
     for i, action in enumerate(plan):
-        if deadline is not None and time.monotonic() >= deadline:
+        began = time.monotonic()
+        if deadline is not None and began + longest >= deadline:
             break
         if before_step is not None:
             log.extend(before_step(i, action))
@@ -155,6 +157,7 @@ def _run(
         except IKError as e:  # only after drift or events; the plan itself was checked
             res = StepResult(i, str(action), False, str(e), 0.0, 0.0, 0.0, 0.0,
                              (Failure.UNREACHABLE,))
+        longest = max(longest, time.monotonic() - began)
         results.append(res)
         if observer is not None:
             observer.stepped(sim, res)

@@ -59,11 +59,18 @@ class Task:
 
     def objects_of(self, type_name: str | None) -> tuple[str, ...]:
         """Objects of ``type_name`` or any of its subtypes; ``None`` means every object."""
-        if type_name not in self._by_type:
-            self._by_type[type_name] = tuple(
-                o for o, t in self.objects.items() if type_name is None or self.is_a(t, type_name)
-            )
-        return self._by_type[type_name]
+        if not self._by_type:  # every type's objects in one pass (a 200x200 board: 40,000)
+            names = {*self.type_parents, *filter(None, self.type_parents.values())}
+            chains: dict[str | None, list[str]] = {}  # a type -> the types it is one of
+            by: dict[str | None, list[str]] = {None: list(self.objects)}
+            for o, t in self.objects.items():
+                if t not in chains:
+                    own = {t} if t is not None else set()
+                    chains[t] = [a for a in sorted(names | own) if self.is_a(t, a)]
+                for a in chains[t]:
+                    by.setdefault(a, []).append(o)
+            self._by_type.update((k, tuple(v)) for k, v in by.items())
+        return self._by_type.get(type_name, ())
 
     def is_a(self, t: str | None, ancestor: str) -> bool:
         return is_subtype(self.type_parents, t, ancestor)

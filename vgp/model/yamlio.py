@@ -77,7 +77,27 @@ MAX_CELL_SIZE = 100.0
 MAX_YAML_DEPTH = 64  # nested collections; the shipped scenarios nest 3 deep
 
 
-class _Loader(yaml.SafeLoader):
+if yaml.__with_libyaml__:
+    from yaml._yaml import CParser
+    from yaml.composer import Composer
+    from yaml.constructor import SafeConstructor
+    from yaml.resolver import Resolver
+
+    class _Base(Composer, CParser, SafeConstructor, Resolver):
+        """libyaml's parser (C: a 200x200 board's block scalars in 5 ms, not 0.3-0.6 s in
+        PyYAML's Python scanner) under PyYAML's Python composer, so that the nesting limit
+        below is checked as each node is entered."""
+
+        def __init__(self, stream: str) -> None:
+            CParser.__init__(self, stream)
+            SafeConstructor.__init__(self)
+            Resolver.__init__(self)
+            Composer.__init__(self)
+else:  # a PyYAML built without libyaml
+    _Base = yaml.SafeLoader  # type: ignore[misc,assignment]
+
+
+class _Loader(_Base):
     """PyYAML's safe loader with a nesting limit checked as each node is entered, before the
     composer recurses (500 nested lists overflow Python's stack)."""
 
@@ -86,7 +106,8 @@ class _Loader(yaml.SafeLoader):
     def compose_node(self, parent: Any, index: Any) -> Any:
         self.depth += 1
         if self.depth > MAX_YAML_DEPTH:
-            mark = self.peek_event().start_mark  # type: ignore[no-untyped-call]
+            event: Any = self.peek_event()
+            mark = event.start_mark
             raise yaml.MarkedYAMLError(problem=f"nested deeper than {MAX_YAML_DEPTH} levels",
                                        problem_mark=mark)
         try:

@@ -13,6 +13,7 @@ The constants are seconds or bytes per unit of size, measured on the development
 from __future__ import annotations
 
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -36,8 +37,9 @@ BOARD_CELL_BYTES = 2000  # the cell's facts, names, distance offsets and indexes
 # uncached (port.rules, 16.9 kB: 0.35-0.48 s loaded; from the cache 20 ms).
 PDDL_READ_S_PER_BYTE = 4e-6
 RULES_READ_S_PER_BYTE = 3e-5
-# YAML scenarios: seconds per byte read and checked (a 300x300 board's 360 kB: 1.5 s).
-YAML_S_PER_BYTE = 4e-6
+# YAML scenarios: seconds per byte read and checked (libyaml's parser: a 300x300 board's
+# 360 kB in 0.08 s; PyYAML's Python one took 1.5 s).
+YAML_S_PER_BYTE = 2e-7
 # unified-planning's validation of a ground plan: it reads the domain and the problem (cost
 # table cut to the plan's entries), then steps through the plan.
 VALIDATE_S_PER_DOMAIN_BYTE = 1e-4
@@ -48,6 +50,11 @@ VALIDATE_S_PER_STEP = 6e-3
 VALIDATE_SHARE = 0.5
 
 
+# Set to 1, a command exits 0 where its clock would start: what a benchmark times then is the
+# command's start-up (the interpreter, its imports, its arguments), the part a limit excludes.
+EXIT_AT_CLOCK = "VGP_EXIT_AT_CLOCK"
+
+
 def start_clock(up: bool = False) -> float:
     """Import what the command needs (unified-planning only where it will be used: ``up``),
     then return the clock's start (``time.monotonic()``): start-up is not the input's time."""
@@ -55,6 +62,9 @@ def start_clock(up: bool = False) -> float:
         from vgp.pddl import quiet_up
 
         quiet_up()
+    if os.environ.get(EXIT_AT_CLOCK) == "1":
+        sys.stdout.flush()
+        raise SystemExit(0)
     return time.monotonic()
 
 

@@ -56,6 +56,17 @@ SCENARIO_LOADERS: dict[str, Callable[[YamlDoc], Scenario]] = {
 }
 
 
+def import_scenario_readers(rules: bool = True) -> None:
+    """Import what reading a scenario and planning it with its domain's rules use (YAML, the
+    rule engine): a command calls this before its clock, as start-up, the same for every
+    input (loaded lazily, they would land in the first scenario's time)."""
+    import vgp.model.yamlio
+
+    if rules:
+        import vgp.rules.load
+        import vgp.rules.policy  # noqa: F401
+
+
 def load_scenario(path: str | Path) -> Scenario:
     from vgp.model.yamlio import load_yaml
 

@@ -50,10 +50,10 @@ from vgp.rules import ast
 from vgp.rules.ast import Choice, RuleSet
 from vgp.rules.decide import ChoiceRules, Key, decide, ordered
 from vgp.rules.evaluate import Env, GoalAtom, match
-from vgp.rules.lifted.formulas import Formulas, OutOfTime
+from vgp.rules.lifted.formulas import Formulas
 from vgp.rules.lifted.nearest import Minimiser
 from vgp.rules.lifted.space import ChoicePoint, Group, Spaces
-from vgp.rules.lifted.state import LiftedState, lifted_evaluator
+from vgp.rules.lifted.state import LiftedState, OutOfTime, lifted_evaluator
 from vgp.rules.simplify import rule_without, without
 
 Undo = tuple[list[Atom], list[Atom]]  # the facts an action removed and added
@@ -88,7 +88,10 @@ class _Want:
 class LiftedPlanner:
     """Plans one task by lifted means-ends descent under a rule set."""
 
-    def __init__(self, task: Task, rules: RuleSet | None) -> None:
+    def __init__(self, task: Task, rules: RuleSet | None, deadline: float | None = None
+                 ) -> None:
+        """``deadline`` (``time.monotonic()``): :class:`OutOfTime` where the set-up passes it
+        (a 200x200 board's takes seconds)."""
         self.task = task
         self.rules = rules.rules if rules is not None else []
         self.lower_bound = rules.lower_bound if rules is not None else None
@@ -114,6 +117,7 @@ class LiftedPlanner:
         statics = task.static_predicates()
         self._static_conds: dict[str, tuple[ast.Formula, ...]] = {}
         possible = {op.name for op in possible_operators(task)}
+        _check(deadline)
         for op in task.operators:
             names = dict(self._ops[op.name][1])
             conds: list[ast.Formula] = []
@@ -143,7 +147,7 @@ class LiftedPlanner:
         self._goal_pos = frozenset(task.goal)
         # Sorted: the order facts enter the indexes is the order joins meet them, and a
         # frozenset's order changes with the interpreter's string hashing.
-        self.state = LiftedState(sorted(task.init), self._goal_pos)
+        self.state = LiftedState(sorted(task.init), self._goal_pos, deadline)
         self._goal_neg = frozenset(task.goal_neg)
         self.ev.pending = {
             True: LiftedState(g for g in task.goal if g not in self.state),
@@ -154,6 +158,7 @@ class LiftedPlanner:
         self._top: list[Group] | None = None
         self._goals: list[GoalAtom] = [(g, True) for g in task.goal] + [
             (g, False) for g in task.goal_neg]
+        _check(deadline)
 
     @property
     def deadline(self) -> float | None:
@@ -447,13 +452,22 @@ def plan_lifted(task: Task, rules: RuleSet | None, time_limit: float | None = No
     """Plan ``task`` without grounding (see the module's docstring); the plan is replayed."""
     with gc_paused():  # many small acyclic objects: the collector's passes would double it
         start = time.monotonic()
-        lp = LiftedPlanner(task, rules)
         # the limit counts the planner's set-up (a 200x200 board's indexes) too
+        try:
+            lp = LiftedPlanner(task, rules, None if time_limit is None else start + time_limit)
+        except OutOfTime:
+            return LiftedResult("timeout", [], None, time.monotonic() - start,
+                                message="gave up at the time limit (while setting up)")
         left = None if time_limit is None else max(0.0, time_limit - (time.monotonic() - start))
         try:
             return lp.solve(left, commit=commit)
         finally:
             lp.close()
+
+
+def _check(deadline: float | None) -> None:
+    if deadline is not None and time.monotonic() > deadline:
+        raise OutOfTime
 
 
 def _operator(g: Group) -> str:

@@ -11,11 +11,7 @@ from typing import Any, cast
 from vgp.gps.task import Task
 from vgp.rules import ast
 from vgp.rules.evaluate import Env, GoalAtom, View
-from vgp.rules.lifted.state import LiftedEvaluator, LiftedState
-
-
-class OutOfTime(Exception):
-    """The time limit passed inside a descent (one descent may enumerate for long)."""
+from vgp.rules.lifted.state import LiftedEvaluator, LiftedState, OutOfTime
 
 
 class Formulas:

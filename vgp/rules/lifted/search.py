@@ -33,7 +33,7 @@ from vgp.rules import ast
 from vgp.rules.ast import RuleSet
 from vgp.rules.evaluate import Env
 from vgp.rules.lifted.descent import LiftedPlanner, LiftedResult, Undo
-from vgp.rules.lifted.formulas import OutOfTime
+from vgp.rules.lifted.state import OutOfTime
 
 Step = tuple[Operator, Env]
 
@@ -93,7 +93,14 @@ def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
         if not ok:
             incumbent = known = None
     with gc_paused():
-        lp = LiftedPlanner(task, rules)
+        try:
+            lp = LiftedPlanner(task, rules, start + time_limit)
+        except OutOfTime:  # the set-up took the time: the incumbent stands, if any
+            if incumbent is not None:
+                return LiftedResult("solved", incumbent, known, time.monotonic() - start,
+                                    len(incumbent), valid=True, first_cost=known)
+            return LiftedResult("timeout", [], None, time.monotonic() - start,
+                                message="gave up at the time limit (while setting up)")
         try:
             steps, cost, stats = discrepancy_search(
                 lp, None, known, lp.lower_bound, start + time_limit, max_discrepancies,

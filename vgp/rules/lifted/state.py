@@ -4,6 +4,7 @@ and the facts that are not goals are indexes kept up to date as actions apply)."
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any, cast
@@ -13,6 +14,11 @@ from vgp.gps.task import Atom, Task
 from vgp.rules.evaluate import Evaluator, View
 
 Args = tuple[str, ...]
+
+
+class OutOfTime(Exception):
+    """The time limit passed inside the lifted planner: a descent (one may enumerate for
+    long), or its set-up (a 200x200 board's 88,000 facts indexed)."""
 
 
 class LiftedState:
@@ -25,8 +31,8 @@ class LiftedState:
     blocks still to move), in the same order as here, so that a join over "a fact that is
     not a goal" scans those rather than every fact."""
 
-    def __init__(self, atoms: Iterable[Atom] = (), goals: frozenset[Atom] | None = None
-                 ) -> None:
+    def __init__(self, atoms: Iterable[Atom] = (), goals: frozenset[Atom] | None = None,
+                 deadline: float | None = None) -> None:
         self.atoms: set[Atom] = set()
         self.version = 0  # counts the changes: what is computed from the state keys on it
         self.by_pred: dict[str, dict[Args, None]] = {}
@@ -35,7 +41,9 @@ class LiftedState:
         self.off_goal: LiftedState | None = None if goals is None else LiftedState()
         # Indexes kept up to date with the values at one position of some facts (see watch).
         self._watches: dict[str, list[tuple[int | None, str | None, int, Any]]] = {}
-        for a in atoms:
+        for i, a in enumerate(atoms):
+            if deadline is not None and not i % 4096 and time.monotonic() > deadline:
+                raise OutOfTime
             self.add(a)
 
     def __contains__(self, atom: object) -> bool:
