@@ -16,18 +16,11 @@ from vgp.errors import InputError
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
-    from vgp.cli.progress import Bar
     from vgp.planning.budget import start_clock
     from vgp.planning.inputs import import_scenario_readers
-    from vgp.replan.experiment import (
-        DOMAINS,
-        Config,
-        run_experiment,
-        sim_world,
-        symbolic_world,
-    )
+    from vgp.replan.experiment import DOMAINS, Config, sim_world, symbolic_world
     from vgp.replan.learning import TIME_WEIGHT_MM_PER_S
-    from vgp.replan.planbase import PlanBase  # numpy: start-up, before the clock
+    from vgp.replan.planbase import PlanBase  # noqa: F401  (numpy: start-up, before the clock)
     from vgp.vision import compare  # noqa: F401  (every step's dm: OpenCV)
 
     import_scenario_readers()
@@ -64,18 +57,19 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
         make_folder(args.report)
     factory = symbolic_world if args.symbolic else sim_world
+    parallel = args.workers > 1 or bool(args.ray_address)
+    if args.db and (args.replicates > 1 or parallel):
+        raise InputError("--db keeps one campaign's plan base: it takes --replicates 1 and "
+                         "no --workers or --ray-address")
+    if parallel:
+        from vgp.replan.campaign import check_ray
 
-    runs = cfg.episodes * len(cfg.domains) * len(cfg.policies)
-    with Bar(args, runs, "episodes") as bar:
+        check_ray(args.workers, args.ray_address)
 
-        def progress(text: str) -> None:
-            bar.log(text)
-            bar.advance()
-
-        with tempfile.TemporaryDirectory(prefix="vgp-exp-") as tmp:
-            path = Path(args.db) if args.db else Path(tmp) / "plans.sqlite"
-            with PlanBase(path) as base:
-                result = run_experiment(cfg, base, factory, progress, deadline)
+    if args.replicates == 1 and not parallel:
+        result = _in_process(args, cfg, factory, deadline)
+    else:
+        result = _campaign(args, cfg, parallel, started)
     table = result.to_json()
     written = []
     if args.plot:
@@ -102,6 +96,65 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _in_process(args: argparse.Namespace, cfg: Any, factory: Any, deadline: float | None
+                ) -> Any:
+    """One replicate here, with a line per episode and policy; ``--db`` if given."""
+    from vgp.cli.progress import Bar
+    from vgp.replan.experiment import run_experiment
+    from vgp.replan.planbase import PlanBase
+
+    runs = cfg.episodes * len(cfg.domains) * len(cfg.policies)
+    with Bar(args, runs, "episodes") as bar:
+
+        def progress(text: str) -> None:
+            bar.log(text)
+            bar.advance()
+
+        with tempfile.TemporaryDirectory(prefix="vgp-exp-") as tmp:
+            path = Path(args.db) if args.db else Path(tmp) / "plans.sqlite"
+            with PlanBase(path) as base:
+                return run_experiment(cfg, base, factory, progress, deadline)
+
+
+def _campaign(args: argparse.Namespace, cfg: Any, parallel: bool, started: float) -> Any:
+    """Seeds ``--seed .. --seed + --replicates - 1`` as campaign tasks (one per seed here, one
+    per seed and domain on Ray), merged in seed order."""
+    import time
+
+    from vgp.cli.progress import Bar
+    from vgp.replan.campaign import run_tasks
+    from vgp.replan.experiment import merge, run_replicate, tasks_for
+
+    stop_at = (None if args.time_limit is None
+               else time.time() + args.time_limit - (time.monotonic() - started))
+    configs = tasks_for(cfg, args.replicates, split_domains=parallel)
+    specs = [(c, bool(args.symbolic), stop_at) for c in configs]
+    if parallel:
+        with Bar(args, len(specs), f"tasks on Ray ({args.ray_address or args.workers})") as bar:
+
+            def done(i: int, r: Any) -> None:
+                ok = sum(t.successes for by in r.totals.values() for t in by.values())
+                n = sum(t.episodes for by in r.totals.values() for t in by.values())
+                bar.log(f"seed {configs[i].seed} {'+'.join(configs[i].domains)}: "
+                        f"{ok}/{n} episode runs succeeded")
+                bar.advance()
+
+            parts = run_tasks(run_replicate, specs, args.workers, args.ray_address, done)
+    else:
+        runs = len(specs) * cfg.episodes * len(cfg.domains) * len(cfg.policies)
+        with Bar(args, runs, "episodes") as bar:
+
+            def one(spec: Any) -> Any:
+                def progress(text: str) -> None:
+                    bar.log(f"seed {spec[0].seed} {text}")
+                    bar.advance()
+
+                return run_replicate(spec, progress)
+
+            parts = run_tasks(one, specs)
+    return merge(parts, cfg)
+
+
 def _domain(text: str) -> str:
     """The YAML's name of a domain, from it or an accepted other spelling."""
     return {"mixed": "mixed_pieces", "mixed-pieces": "mixed_pieces"}.get(text, text)
@@ -125,6 +178,16 @@ def _table(table: dict[str, Any], weight: float) -> str:
                 f"{t['plan_stability'] or 0:>9.3f} {'-' if med is None else f'{med:.1f}':>9s}  "
                 f"{r['planbase']}/{r['repair']}/{r['replan']}")
     lines.append(f"(total cost = travel mm + {weight:g} mm/s x planning s)")
+    stats = {p: e["replicates"] for p, e in table.items() if "replicates" in e}
+    if stats:
+        n = len(next(iter(stats.values()))["seeds"])
+        lines.append(f"over {n} replicates (seeds), mean [95% confidence interval]:")
+        lines.append(f"{'policy':<8s} {'cost per episode':>30s} {'success ratio':>26s}")
+        for p, r in stats.items():
+            lo, hi = r["cost_per_episode_ci95"]
+            slo, shi = r["success_ratio_ci95"]
+            lines.append(f"{p:<8s} {r['cost_per_episode_mean']:>9.0f} [{lo:>8.0f}, {hi:>8.0f}]"
+                         f" {r['success_ratio_mean']:>9.3f} [{slo:>6.3f}, {shi:>6.3f}]")
     return "\n".join(lines)
 
 
@@ -158,6 +221,17 @@ def add_parser(sub: Any) -> None:
     x.add_argument("--improve", type=non_negative_float, default=1.0, metavar="S",
                    help="offline anytime improvement of each scenario's plan for the plan-base "
                    "policies: the budget standing for S seconds, untimed (default 1; 0: none)")
+    x.add_argument("--replicates", type=positive_int, default=1, metavar="R",
+                   help="independent replicates of the campaign, seeds --seed .. --seed+R-1; "
+                   "the report gives each policy's mean with its 95%% confidence interval "
+                   "(default 1)")
+    x.add_argument("--workers", type=positive_int, default=1, metavar="N",
+                   help="run the replicates and domains as tasks on a local Ray of N CPUs, "
+                   "started for this command (needs pip install 'vgp[ray]'; the result is the "
+                   "sequential one; default 1: in this process, no Ray)")
+    x.add_argument("--ray-address", metavar="ADDR",
+                   help="run the tasks on the existing Ray cluster at ADDR (e.g. auto or "
+                   "ray://host:10001) instead of a local one (default: none)")
     add_common(x, "plan base file (default: a temporary one, so each experiment starts afresh)",
                events=0.1)
     add_quiet(x, "the line per episode and policy")

@@ -23,10 +23,13 @@ same on every run and machine, apart from the ``*_wall_s`` / ``*_wall_ms`` field
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from vgp.errors import InputError
@@ -120,6 +123,21 @@ class PolicyTotals:
         if not r.success:
             self.failures.append(f"{label}: {r.reason}")
 
+    def absorb(self, t: PolicyTotals) -> None:
+        """Add ``t``'s episodes (another domain's, another replicate's) to these."""
+        self.episodes += t.episodes
+        self.successes += t.successes
+        self.travel_mm += t.travel_mm
+        self.planning_time_s += t.planning_time_s
+        self.total_cost += t.total_cost
+        self.stability += t.stability
+        self.decision_wall_ms += t.decision_wall_ms
+        self.planning_wall_s += t.planning_wall_s
+        self.failures += t.failures
+        self.costs += t.costs
+        for alt, n in t.replans.items():
+            self.replans[alt] = self.replans.get(alt, 0) + n
+
     def to_json(self) -> dict[str, Any]:
         n = max(self.episodes, 1)
         ms = sorted(self.decision_wall_ms)
@@ -149,31 +167,100 @@ class Result:
     # after it, and per alternative the mean cost of its decisions in it (None: none taken).
     curves: dict[str, list[dict[str, float | None]]]
     stopped: str | None = None  # why the campaign ended before its last episode
+    # With several replicates: each seed's own result, in seed order; the totals above are
+    # their sums, the curves and thresholds the first seed's.
+    replicates: list[Result] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
         out: dict[str, Any] = {}
         for policy, by_domain in self.totals.items():
             merged = PolicyTotals()
             for t in by_domain.values():
-                merged.episodes += t.episodes
-                merged.successes += t.successes
-                merged.travel_mm += t.travel_mm
-                merged.planning_time_s += t.planning_time_s
-                merged.total_cost += t.total_cost
-                merged.stability += t.stability
-                merged.decision_wall_ms += t.decision_wall_ms
-                merged.planning_wall_s += t.planning_wall_s
-                merged.failures += t.failures
-                for alt, n in t.replans.items():
-                    merged.replans[alt] += n
+                merged.absorb(t)
             entry = merged.to_json()
             entry["by_domain"] = {d: t.to_json() for d, t in by_domain.items()}
             if policy in LEARNING:
                 entry["threshold"] = {
                     d: c[-1]["thr"] if c else None for d in by_domain
                     for c in [self.curves.get(f"{_prefix(policy)}{d}", [])]}
+            if len(self.replicates) > 1:
+                entry["replicates"] = self.replicate_stats(policy)
             out[policy] = entry
         return out
+
+    def replicate_stats(self, policy: str) -> dict[str, Any]:
+        """Per seed a policy's cost per episode and success ratio, and their means with the
+        95% confidence interval over the replicates."""
+        from vgp.replan.campaign import mean_ci95
+
+        costs, ratios = [], []
+        for r in self.replicates:
+            t = PolicyTotals()
+            for part in r.totals[policy].values():
+                t.absorb(part)
+            costs.append(t.total_cost / max(t.episodes, 1))
+            ratios.append(t.successes / max(t.episodes, 1))
+        cost, ratio = mean_ci95(costs), mean_ci95(ratios, (0.0, 1.0))
+        return {"seeds": [r.config.seed for r in self.replicates],
+                "cost_per_episode": [round(c, 1) for c in costs],
+                "cost_per_episode_mean": round(cost[0], 1),
+                "cost_per_episode_ci95": [round(cost[1], 1), round(cost[2], 1)],
+                "success_ratio_mean": round(ratio[0], 4),
+                "success_ratio_ci95": [round(ratio[1], 4), round(ratio[2], 4)]}
+
+
+def run_replicate(task: tuple[Config, bool, float | None],
+                  progress: Callable[[str], None] | None = None) -> Result:
+    """One campaign task: ``run_experiment`` of ``(config, symbolic, stop_at)`` on a plan base
+    of its own, started empty; ``stop_at`` is a ``time.time()`` (comparable across machines,
+    unlike ``time.monotonic()``). A top-level function, so that Ray can ship it."""
+    cfg, symbolic, stop_at = task
+    deadline = None if stop_at is None else time.monotonic() + (stop_at - time.time())
+    from vgp.replan.planbase import PlanBase
+
+    with tempfile.TemporaryDirectory(prefix="vgp-exp-") as tmp, \
+            PlanBase(Path(tmp) / "plans.sqlite") as base:
+        return run_experiment(cfg, base, symbolic_world if symbolic else sim_world, progress,
+                              deadline)
+
+
+def tasks_for(cfg: Config, replicates: int, split_domains: bool) -> list[Config]:
+    """The configs of seeds ``cfg.seed .. cfg.seed + replicates - 1``, one per seed or, with
+    ``split_domains``, one per seed and domain (the domains share nothing: each has its own
+    learners, and plan-base entries and learned values are filed by domain)."""
+    out = []
+    for s in range(cfg.seed, cfg.seed + replicates):
+        for domains in ([[d] for d in cfg.domains] if split_domains else [list(cfg.domains)]):
+            out.append(dataclasses.replace(cfg, seed=s, domains=domains))
+    return out
+
+
+def merge(parts: Sequence[Result], cfg: Config) -> Result:
+    """One result of the tasks' (:func:`tasks_for`, in its order): the domains of a seed
+    joined, and with several seeds their sums, each seed's result kept in ``replicates``."""
+    seeds: dict[int, list[Result]] = {}
+    for part in parts:
+        seeds.setdefault(part.config.seed, []).append(part)
+    per_seed = []
+    for s, rs in seeds.items():
+        if len(rs) == 1:
+            per_seed.append(rs[0])
+            continue
+        totals = {p: {d: t for r in rs for d, t in r.totals[p].items()} for p in cfg.policies}
+        found = {k: v for r in rs for k, v in r.curves.items()}
+        curves = {k: found[k] for k in _curve_keys(cfg) if k in found}  # run_experiment's order
+        stopped = next((r.stopped for r in rs if r.stopped), None)
+        per_seed.append(Result(dataclasses.replace(cfg, seed=s), totals, curves, stopped))
+    if len(per_seed) == 1:
+        return per_seed[0]
+    totals = {p: {d: PolicyTotals() for d in cfg.domains} for p in cfg.policies}
+    for r in per_seed:
+        for p, by_domain in r.totals.items():
+            for d, t in by_domain.items():
+                totals[p][d].absorb(t)
+    first = per_seed[0]
+    return Result(first.config, totals, first.curves,
+                  next((r.stopped for r in per_seed if r.stopped), None), per_seed)
 
 
 def run_experiment(
@@ -190,8 +277,7 @@ def run_experiment(
     learners = {(p, d): Learner.load(base, d, cfg.seed, cfg.time_weight, _prefix(p),
                                      "wins" if p == "learned" else "crossing")
                 for p in cfg.policies if p in LEARNING for d in cfg.domains}
-    curves: dict[str, list[dict[str, float | None]]] = {
-        f"{_prefix(p)}{d}": [] for p in cfg.policies if p in LEARNING for d in cfg.domains}
+    curves: dict[str, list[dict[str, float | None]]] = {k: [] for k in _curve_keys(cfg)}
     total, done = cfg.episodes * len(cfg.domains) * len(cfg.policies), 0
     for e in range(cfg.episodes):
         for domain in cfg.domains:
@@ -234,6 +320,10 @@ def run_experiment(
                              f"{report.planning_time_s:6.3f} s  replans "
                              + " ".join(f"{a} {n}" for a, n in report.replans.items()))
     return Result(cfg, totals, curves)
+
+
+def _curve_keys(cfg: Config) -> list[str]:
+    return [f"{_prefix(p)}{d}" for p in cfg.policies if p in LEARNING for d in cfg.domains]
 
 
 def _past(deadline: float | None) -> bool:

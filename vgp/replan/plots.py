@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from vgp.errors import InputError
 
@@ -143,4 +143,32 @@ def line_figure(title: str, xlabel: str, ylabel: str,
         ax.legend(loc="best", fontsize="small")
     else:
         ax.text(0.5, 0.5, "nothing to draw", ha="center", transform=ax.transAxes)
+    return fig
+
+
+def replicates_figure(table: dict[str, dict[str, Any]]) -> Figure:
+    """Each policy's cost per episode over the replicates: the mean as a bar with its 95%
+    confidence interval as an error bar, and every replicate as a dot."""
+    stats = {p: e["replicates"] for p, e in table.items() if "replicates" in e}
+    fig = _figure(max(4.0, 1.3 * len(stats) + 2.0), 4.0)
+    ax = fig.subplots()
+    names = list(stats)
+    means = [stats[p]["cost_per_episode_mean"] for p in names]
+    err = [[m - stats[p]["cost_per_episode_ci95"][0] for p, m in zip(names, means, strict=True)],
+           [stats[p]["cost_per_episode_ci95"][1] - m for p, m in zip(names, means, strict=True)]]
+    xs = list(range(len(names)))
+    ax.bar(xs, means, yerr=err, capsize=6, color="tab:blue", alpha=0.6,
+           label="mean, 95% confidence interval")
+    for x, p in zip(xs, names, strict=True):
+        ys = stats[p]["cost_per_episode"]
+        ax.plot([x] * len(ys), ys, "o", color="black", markersize=3,
+                label="one replicate" if x == 0 else None)
+    n = len(stats[names[0]]["seeds"]) if names else 0
+    ax.set_xticks(xs, names)
+    ax.set_xlabel("policy")
+    ax.set_ylabel("total cost per episode [mm]")
+    ax.set_title(f"cost per episode over {n} replicates (seeds)")
+    ax.grid(True, axis="y", alpha=0.3)
+    if names:
+        ax.legend(loc="best", fontsize="small")
     return fig

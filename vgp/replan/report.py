@@ -24,7 +24,13 @@ from vgp.model.mixed_pieces import MixedPiecesScenario
 from vgp.model.port import PortScenario
 from vgp.replan.domain import Adapter
 from vgp.replan.loop import EpisodeReport
-from vgp.replan.plots import COST_NOTE, experiment_figure, line_figure, save
+from vgp.replan.plots import (
+    COST_NOTE,
+    experiment_figure,
+    line_figure,
+    replicates_figure,
+    save,
+)
 from vgp.replan.world import MixedState, State
 
 if TYPE_CHECKING:
@@ -118,12 +124,37 @@ def write_experiment_report(folder: str | Path, result: Result, table: dict[str,
     body = [f"<h1>{html.escape(title)}</h1>", "<h2>Policies</h2>",
             f"<table>{''.join(rows)}</table>",
             f"<p>total cost = travel mm + {cfg.time_weight:g} mm/s x planning s</p>",
+            *_replicates(out, table),
             "<h2>Learning</h2>",
             '<figure><img src="learning.png" alt="learned thresholds and cost lines">'
             "</figure>", f"<p>{html.escape(COST_NOTE)}</p>",
             "<h2>Table</h2>", f"<pre>{html.escape(text_table)}</pre>",
             '<h2>JSON</h2><p><a href="experiment.json">experiment.json</a></p>']
     return _page(out, title, body)
+
+
+def _replicates(out: Path, table: dict[str, Any]) -> list[str]:
+    """With several replicates: each policy's means with their 95% confidence intervals, as a
+    table and as error bars (replicates.png)."""
+    stats = {p: e["replicates"] for p, e in table.items() if "replicates" in e}
+    if not stats:
+        return []
+    save(replicates_figure(table), out / "replicates.png")
+    seeds = next(iter(stats.values()))["seeds"]
+    rows = ["<tr><th>policy</th><th>cost per episode: mean</th><th>95% CI</th>"
+            "<th>success ratio: mean</th><th>95% CI</th></tr>"]
+    for p, r in stats.items():
+        lo, hi = r["cost_per_episode_ci95"]
+        slo, shi = r["success_ratio_ci95"]
+        rows.append(f"<tr><td>{p}</td><td>{r['cost_per_episode_mean']:.0f}</td>"
+                    f"<td>{lo:.0f} .. {hi:.0f}</td><td>{r['success_ratio_mean']:.3f}</td>"
+                    f"<td>{slo:.3f} .. {shi:.3f}</td></tr>")
+    return [f"<h2>Replicates</h2><p>{len(seeds)} replicates, seeds {seeds[0]}..{seeds[-1]}; "
+            "the table above sums them. Mean over the replicates with its 95% confidence "
+            "interval (Student's t); the learning plot below is the first seed's.</p>",
+            f"<table>{''.join(rows)}</table>",
+            '<figure><img src="replicates.png" alt="cost per episode by policy, with 95% '
+            'confidence intervals"></figure>']
 
 
 def _page(out: Path, title: str, body: Sequence[str]) -> Path:
