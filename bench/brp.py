@@ -49,6 +49,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from bench.brp_reference import beam, pilot  # noqa: E402
+from vgp.cli.progress import Bar  # noqa: E402
 from vgp.errors import PlanningError  # noqa: E402
 from vgp.gps.engine import plan as search  # noqa: E402
 from vgp.gps.ground import ground  # noqa: E402
@@ -56,6 +57,7 @@ from vgp.gps.status import Status  # noqa: E402
 from vgp.model.brp import min_max_relocations, parse_caserta, read_caserta  # noqa: E402
 from vgp.model.port import PortScenario  # noqa: E402
 from vgp.planning import PlanOptions, Problem, domain_file, plan, task_from_data  # noqa: E402
+from vgp.replan.campaign import run_tasks  # noqa: E402
 from vgp.rules import RulePolicy, load_rules  # noqa: E402
 from vgp.rules.ast import RuleSet  # noqa: E402
 from vgp.rules.lifted import plan_lifted, plan_lifted_anytime  # noqa: E402
@@ -171,7 +173,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--beam-width", type=int, default=20, help="of the hand-written beam")
     ap.add_argument("--planners", default=",".join(PLANNERS))
     ap.add_argument("--fd-classes", default="3x3,3x5,4x4")
-    ap.add_argument("--quiet", action="store_true", help="only the summary")
+    ap.add_argument("--quiet", action="store_true", help="only the summary, no progress bar")
+    ap.add_argument("--workers", type=int, default=1, metavar="N",
+                    help="instances as tasks on a local Ray of N CPUs (times then share the "
+                    "cores; default 1: in this process)")
     args = ap.parse_args(argv)
     classes = [c for c in args.classes.split(",") if c]
     planners = [p for p in args.planners.split(",") if p]
@@ -197,34 +202,43 @@ def main(argv: list[str] | None = None) -> int:
         "beam": lambda sc, pb, path: run_reference(
             sc, path, lambda st, h: beam(st, h, args.beam_width)),
     }
-    rows: list[Row] = []
+    def one(job: tuple[str, Path]) -> list[Row]:  # an instance under every planner
+        cls, path = job
+        t0 = time.monotonic()
+        sc = read_caserta(path)
+        data = sc.problem()
+        problem = Problem(dpath, task_from_data(dpath, data), data, sc)
+        build = time.monotonic() - t0
+        out = []
+        for p in planners:
+            if p.startswith("fd") and cls not in fd_classes:
+                continue
+            try:
+                row = runners[p](sc, problem, path)
+            except PlanningError as e:
+                row = Row(sc.name, "", p, "error", None, 0.0)
+                print(f"{path.name} {p}: {e}", file=sys.stderr)
+            row.cls, row.instance, row.planner, row.build_s = cls, path.name, p, build
+            out.append(row)
+        return out
+
     if not args.quiet:
         print(f"{'instance':<18} {'planner':<14} {'status':<9} {'reloc':>5} {'first':>5} "
               f"{'opt':>4} {'time':>8} {'ground':>8} {'build':>6}")
-    for cls in classes:
-        for path in instances(cls, args.instances):
-            t0 = time.monotonic()
-            sc = read_caserta(path)
-            data = sc.problem()
-            problem = Problem(dpath, task_from_data(dpath, data), data, sc)
-            build = time.monotonic() - t0
-            for p in planners:
-                if p.startswith("fd") and cls not in fd_classes:
-                    continue
-                try:
-                    row = runners[p](sc, problem, path)
-                except PlanningError as e:
-                    row = Row(sc.name, "", p, "error", None, 0.0)
-                    print(f"{path.name} {p}: {e}", file=sys.stderr)
-                row.cls, row.instance, row.planner, row.build_s = cls, path.name, p, build
-                rows.append(row)
-                if not args.quiet:
-                    g = f"{row.ground_s:8.3f}" if row.ground_s is not None else " " * 8
-                    print(f"{row.instance:<18} {p:<14} {row.status:<9} "
+    jobs = [(cls, path) for cls in classes for path in instances(cls, args.instances)]
+    with Bar(args, len(jobs), "instances") as bar:
+
+        def show(_: int, done: list[Row]) -> None:
+            for row in [] if args.quiet else done:
+                g = f"{row.ground_s:8.3f}" if row.ground_s is not None else " " * 8
+                bar.print(f"{row.instance:<18} {row.planner:<14} {row.status:<9} "
                           f"{row.relocations if row.relocations is not None else '-':>5} "
                           f"{row.first if row.first is not None else '-':>5} "
                           f"{best.get(row.instance, '-'):>4} {row.time_s:8.3f} {g} "
-                          f"{build:6.3f}", flush=True)
+                          f"{row.build_s:6.3f}")
+            bar.advance()
+
+        rows = [r for rs in run_tasks(one, jobs, args.workers, None, show) for r in rs]
     summary(rows, best, classes, planners)
     return 0
 

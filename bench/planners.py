@@ -19,12 +19,15 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from vgp.cli.progress import Bar, add_quiet  # noqa: E402
 from vgp.model import mixed_pieces as mp  # noqa: E402
 from vgp.planning import PlanOptions, Problem, Scenario, load, plan, task_from_data  # noqa: E402
+from vgp.replan.campaign import run_tasks  # noqa: E402
 
 IPC = ROOT / "benchmarks" / "ipc"
 
@@ -117,49 +120,60 @@ def main() -> None:
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--quick", action="store_true", help="a few instances per suite")
     ap.add_argument("--planners", default="gps,fd,fd-opt,pyperplan")
+    ap.add_argument("--workers", type=int, default=1, metavar="N",
+                    help="instances as tasks on a local Ray of N CPUs (times then share the\n"
+                    "cores; default 1: in this process)")
+    add_quiet(ap)
     args = ap.parse_args()
     suites = args.suite.split(",")
     planners = args.planners.split(",")
-    rows: list[Row] = []
+    jobs: list[tuple[str, str, Path, Any]] = []  # suite, instance, domain, problem or scenario
+    if "ipc" in suites:
+        jobs += [("ipc", name, dom, prob) for name, dom, prob in ipc_instances(args.quick)]
+    if "mixed" in suites:
+        jobs += [("mixed", name, ROOT / "domains" / "mixed_pieces.pddl", sc)
+                 for name, sc in mixed_instances(args.quick)]
+    if "port" in suites:
+        jobs += [("port", name, ROOT / "domains" / "port.pddl", sc)
+                 for name, sc in port_instances(args.quick)]
 
-    def emit(r: Row) -> None:
-        rows.append(r)
-        cost = "-" if r.cost is None else str(r.cost)
-        print(f"{r.suite:6} {r.instance:28} {r.planner:9} {'yes' if r.solved else 'no':3} "
-              f"{cost:>8} {r.time_s:8.2f} {r.nodes if r.nodes is not None else '-':>8}"
-              f"{'' if r.solved else '  ' + r.status}", flush=True)
+    def one(job: tuple[str, str, Path, Any]) -> list[Row]:  # an instance under every planner
+        suite, name, dom, what = job
+        out = []
+        if suite == "ipc":
+            problem = load([str(dom), str(what)])
+            for pl in planners:
+                if pl == "pyperplan":
+                    r = run_pyperplan(dom, what, args.time_limit)
+                    r.instance = name
+                    out.append(r)
+                elif pl != "fd-opt":  # optimal search on IPC is not the comparison here
+                    out.append(run_vgp("ipc", name, problem, pl, args.time_limit))
+            return out
+        data = what.problem()
+        problem = Problem(dom, task_from_data(dom, data), data, what)
+        for pl in planners:
+            if pl == "pyperplan":
+                continue
+            if suite == "mixed" and pl == "fd-opt" and not name.startswith("4x4"):
+                continue  # LM-cut does not prove 8x8 optima in any useful time
+            out.append(run_vgp(suite, name, problem, pl, args.time_limit))
+        return out
 
     print(f"{'suite':6} {'instance':28} {'planner':9} {'ok':3} {'cost':>8} {'time_s':>8} "
           f"{'nodes':>8}")
-    if "ipc" in suites:
-        for name, dom, prob in ipc_instances(args.quick):
-            problem = load([str(dom), str(prob)])
-            for pl in planners:
-                if pl == "pyperplan":
-                    r = run_pyperplan(dom, prob, args.time_limit)
-                    r.instance = name
-                    emit(r)
-                elif pl != "fd-opt":  # optimal search on IPC is not the comparison here
-                    emit(run_vgp("ipc", name, problem, pl, args.time_limit))
-    if "mixed" in suites:
-        dom = ROOT / "domains" / "mixed_pieces.pddl"
-        for name, sc in mixed_instances(args.quick):
-            data = sc.problem()
-            problem = Problem(dom, task_from_data(dom, data), data, sc)
-            for pl in planners:
-                if pl == "pyperplan":
-                    continue
-                if pl == "fd-opt" and not name.startswith("4x4"):
-                    continue  # LM-cut does not prove 8x8 optima in any useful time
-                emit(run_vgp("mixed", name, problem, pl, args.time_limit))
-    if "port" in suites:
-        dom = ROOT / "domains" / "port.pddl"
-        for name, sc in port_instances(args.quick):
-            data = sc.problem()
-            problem = Problem(dom, task_from_data(dom, data), data, sc)
-            for pl in planners:
-                if pl != "pyperplan":
-                    emit(run_vgp("port", name, problem, pl, args.time_limit))
+    with Bar(args, len(jobs), "instances") as bar:
+
+        def emit(_: int, done: list[Row]) -> None:
+            for r in done:
+                cost = "-" if r.cost is None else str(r.cost)
+                bar.print(f"{r.suite:6} {r.instance:28} {r.planner:9} "
+                          f"{'yes' if r.solved else 'no':3} {cost:>8} {r.time_s:8.2f} "
+                          f"{r.nodes if r.nodes is not None else '-':>8}"
+                          f"{'' if r.solved else '  ' + r.status}")
+            bar.advance()
+
+        rows = [r for rs in run_tasks(one, jobs, args.workers, None, emit) for r in rs]
     summarise(rows)
 
 

@@ -45,7 +45,7 @@ class Bar:
             self._progress = Progress(
                 TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                 TimeElapsedColumn(), TimeRemainingColumn(), console=Console(stderr=True),
-                transient=True)
+                transient=True, redirect_stdout=False, redirect_stderr=False)
             self._task = self._progress.add_task(description, total=total)
 
     def __enter__(self) -> Bar:
@@ -64,6 +64,15 @@ class Bar:
         elif not self.quiet:
             sys.stderr.write(text + "\n")
             sys.stderr.flush()
+
+    def print(self, text: str) -> None:
+        """A line of the job's output (a benchmark's row): on stdout, above the bar when both
+        share the terminal."""
+        if self._progress is not None and sys.stdout.isatty():
+            self._progress.console.print(text, markup=False, highlight=False)
+        else:
+            sys.stdout.write(text + "\n")
+            sys.stdout.flush()
 
     def advance(self, description: str | None = None) -> None:
         if self._progress is not None:
