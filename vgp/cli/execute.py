@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from vgp.cli.argtypes import add_time_limits, positive_float, seed
+from vgp.cli.progress import video_bar
 from vgp.errors import InputError, VgpError
 from vgp.exec.video import Frames
 
@@ -292,8 +293,9 @@ def run_execute(args: argparse.Namespace) -> int:
     try:
         observer = _Observer(frames, plan) if frames is not None else None
         deadline = None if args.time_limit is None else started + args.time_limit
-        report = execute_scenario(scenario, plan, args.seed, events,
-                                  SimOptions(deadline=deadline), observer=observer)
+        with video_bar(args, frames):
+            report = execute_scenario(scenario, plan, args.seed, events,
+                                      SimOptions(deadline=deadline), observer=observer)
     finally:
         if frames is not None:
             frames.close()

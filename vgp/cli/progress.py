@@ -23,12 +23,13 @@ def on_terminal(args: argparse.Namespace) -> bool:
 
 
 class Bar:
-    """A job of ``total`` units. On a terminal, a rich bar whose :meth:`log` lines scroll
-    above it; elsewhere :meth:`log` writes plain lines (none with ``quiet``) and there is no
-    bar."""
+    """A job of ``total`` units (None: not known ahead). On a terminal, a rich bar whose
+    :meth:`log` lines scroll above it; elsewhere :meth:`log` writes plain lines (none with
+    ``quiet``) and there is no bar; ``enabled=False``: no bar anywhere."""
 
-    def __init__(self, args: argparse.Namespace, total: int, description: str) -> None:
-        self.live = on_terminal(args)
+    def __init__(self, args: argparse.Namespace, total: int | None, description: str,
+                 enabled: bool = True) -> None:
+        self.live = enabled and on_terminal(args)
         self.quiet = bool(getattr(args, "quiet", False))
         self._progress: Any = None
         if self.live:
@@ -78,6 +79,15 @@ class Bar:
         if self._progress is not None:
             kwargs = {} if description is None else {"description": description}
             self._progress.update(self._task, advance=1, **kwargs)
+
+
+def video_bar(args: argparse.Namespace, frames: Any) -> Bar:
+    """A bar counting the video's frames as ``frames`` (a :class:`vgp.exec.video.Frames`, or
+    None: no video, no bar) writes them; how many there will be is not known ahead."""
+    bar = Bar(args, None, "video", enabled=frames is not None)
+    if frames is not None and bar.live:
+        frames.on_frame = lambda n: bar.advance(f"video: {n / frames.fps:.1f} s written")
+    return bar
 
 
 class CostLines:

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from vgp.cli.argtypes import non_negative_float
-from vgp.cli.progress import add_quiet
+from vgp.cli.progress import add_quiet, video_bar
 from vgp.cli.replan_options import POLICY_CHOICES, add_common, open_base
 from vgp.errors import InputError
 
@@ -73,23 +73,24 @@ def cmd_run(args: argparse.Namespace) -> int:
                               time_limit=args.plan_time_limit,
                               decision_budget_s=args.decision_budget or None,
                               time_weight=weight, episode=episode, seed=args.seed)
-        out = sys.stderr
         if args.video and (mapping := label_mapping(adapter.scenario)):
-            out.write(mapping + "\n")
-
-        def monitor(line: StepLine) -> None:
-            if not args.quiet:
-                out.write(line.text() + "\n")
-                out.flush()
+            sys.stderr.write(mapping + "\n")
 
         # Imports, the domain, its rules and the first grounding before the first step: a
         # start from the plan base would otherwise pay for them in its first decision.
         # (a planner call like any other: its cap, cut to what the command's limit leaves)
         adapter.prepare(cut_to(args.plan_time_limit, deadline))
-        try:
-            report = run_episode(adapter, world, replanner, monitor=monitor, deadline=deadline)
-        finally:
-            world.close()
+        with video_bar(args, getattr(world, "frames", None)) as bar:
+
+            def monitor(line: StepLine) -> None:
+                if not args.quiet:  # above the video's bar, if there is one
+                    bar.log(line.text())
+
+            try:
+                report = run_episode(adapter, world, replanner, monitor=monitor,
+                                     deadline=deadline)
+            finally:
+                world.close()
         if args.improve > 0:
             replanner.improve(adapter.initial(), args.improve)
         if args.policy in ("learned", "paper"):

@@ -42,6 +42,7 @@ class Frames:
         self.caption = "start"
         self.pngs: list[str] = []
         self.frames = 0
+        self.on_frame: Callable[[int], None] | None = None  # hears the count: progress
         self.writer: Any = None
         self.png_dir = Path(png_dir) if png_dir else None
         if self.png_dir is not None:
@@ -94,6 +95,8 @@ class Frames:
     def _frame(self, sim: ArmSimulation) -> None:
         self.writer.write(self.image(sim))
         self.frames += 1
+        if self.on_frame is not None:
+            self.on_frame(self.frames)
 
     def _png(self, sim: ArmSimulation, name: str) -> None:
         import cv2
