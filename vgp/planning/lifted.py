@@ -5,6 +5,7 @@ replay (unified-planning's validator takes minutes to read a 200x200 board: 95 s
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from vgp.model.plan import Action
@@ -24,14 +25,15 @@ def descend(problem: Problem, rules: RuleSet | None, time_limit: float | None) -
 
 
 def branch_and_bound(problem: Problem, rules: RuleSet | None, time_limit: float,
-                     budget: int | None, incumbent: list[Action] | None) -> Outcome:
+                     budget: int | None, incumbent: list[Action] | None,
+                     on_better: Callable[[float], None] | None = None) -> Outcome:
     """Cheaper plans than ``incumbent`` (if given) by branch and bound over the rules'
     choices, cut by the rule file's lower bound, until ``time_limit`` or ``budget``
     expansions; ``incumbent`` itself where none is found."""
     from vgp.rules.lifted import plan_lifted_anytime
 
     res = plan_lifted_anytime(problem.task, rules, time_limit, max_nodes=budget,
-                              incumbent=incumbent)
+                              incumbent=incumbent, on_better=on_better)
     return _outcome(res, rules)
 
 

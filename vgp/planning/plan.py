@@ -221,9 +221,11 @@ def _improve(problem: Problem, found: _Found, rules: RuleSet | None,
         deadline = time.monotonic() + BUDGET_CLOCK_S
     t0 = time.monotonic()
     bounded = rules is not None and rules.lower_bound is not None
+    if options.on_better is not None and first.cost is not None:
+        options.on_better(first.cost)  # the first plan's, before any improvement
     if bounded or found.grounded is None:
         better = lifted.branch_and_bound(problem, rules, _left(deadline, 0.0),
-                                         options.anytime_budget, first.plan)
+                                         options.anytime_budget, first.plan, options.on_better)
         first.extra["search"] = better.extra.get("search", {})
         if better.solved and better.cost is not None and first.cost is not None \
                 and better.cost < first.cost:
@@ -234,8 +236,6 @@ def _improve(problem: Problem, found: _Found, rules: RuleSet | None,
     else:
         assert found.result is not None
         res = replace(found.result, decisions=dict(found.result.decisions))
-        if options.on_better is not None and res.cost is not None:
-            options.on_better(res.cost)  # the first plan's, before any improvement
         improve_plan(found.grounded, res, deadline, options.anytime_budget, options.seed,
                      policy, on_better=options.on_better)
         first.plan, first.cost, first.extra["decisions"] = res.plan, res.cost, res.decisions

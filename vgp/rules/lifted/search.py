@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
 from vgp.gps.replay import replay
@@ -78,14 +78,15 @@ def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
                         max_discrepancies: int | None = None,
                         max_nodes: int | None = None,
                         first_within: float | None = None,
-                        incumbent: list[Action] | None = None) -> LiftedResult:
+                        incumbent: list[Action] | None = None,
+                        on_better: Callable[[float], None] | None = None) -> LiftedResult:
     """:func:`discrepancy_search` from the rules' first plan (level 0: the lifted descent's
     choices) until ``time_limit`` seconds or ``max_nodes`` expansions; the plan is
     replayed. The first plan is the search's first dive, so its states' alternatives are
     generated once. ``first_within``: give up at that many seconds if there is no plan
     yet (a caller with another planner to turn to). ``incumbent``: a plan found otherwise
     (another engine's): only cheaper ones are searched for, and it is the result if none is
-    found."""
+    found. ``on_better(cost)`` hears of each cheaper plan as it is found."""
     start = time.monotonic()
     known = None
     if incumbent is not None:
@@ -104,7 +105,7 @@ def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
         try:
             steps, cost, stats = discrepancy_search(
                 lp, None, known, lp.lower_bound, start + time_limit, max_discrepancies,
-                max_nodes, None if first_within is None else start + first_within)
+                max_nodes, None if first_within is None else start + first_within, on_better)
         finally:
             lp.close()
     res = LiftedResult("timeout", [], None, 0.0, decisions=dict(lp.counts),
@@ -131,7 +132,8 @@ def plan_lifted_anytime(task: Task, rules: RuleSet | None, time_limit: float,
 def discrepancy_search(lp: LiftedPlanner, plan: list[Step] | None, cost: int | None,
                        bound: ast.Expr | None, deadline: float,
                        max_discrepancies: int | None = None, max_nodes: int | None = None,
-                       first_deadline: float | None = None
+                       first_deadline: float | None = None,
+                       on_better: Callable[[float], None] | None = None
                        ) -> tuple[list[Step], int | None, SearchStats]:
     """A plan cheaper than ``plan`` (of ``cost``) if the search finds one by ``deadline``
     (or within ``max_nodes`` expansions: then the result does not depend on the clock if
@@ -224,6 +226,8 @@ def discrepancy_search(lp: LiftedPlanner, plan: list[Step] | None, cost: int | N
                     else:
                         stats.improved += 1
                     best_plan, best = list(path), g
+                    if on_better is not None:
+                        on_better(g)
                     continue
                 if len(path) >= max_depth:
                     skipped = True  # not exhaustive
