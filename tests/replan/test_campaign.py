@@ -75,7 +75,7 @@ def test_replicates_merge_and_report(tmp_path: Path, capsys: pytest.CaptureFixtu
         assert entry["episodes"] == 6
         assert entry["successes"] == sum(s[policy]["successes"] for s in singles)
         lo, hi = r["cost_per_episode_ci95"]
-        assert lo <= r["cost_per_episode_mean"] <= hi
+        assert 0 <= lo <= r["cost_per_episode_mean"] <= hi  # a cost is never below 0
     page = (tmp_path / "rep" / "index.html").read_text(encoding="utf-8")
     assert "<h2>Replicates</h2>" in page and 'src="replicates.png"' in page
     assert f"<td>{three['replan']['replicates']['cost_per_episode_mean']:.0f}</td>" in page

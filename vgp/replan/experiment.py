@@ -24,6 +24,7 @@ same on every run and machine, apart from the ``*_wall_s`` / ``*_wall_ms`` field
 from __future__ import annotations
 
 import dataclasses
+import math
 import statistics
 import tempfile
 import time
@@ -200,7 +201,7 @@ class Result:
                 t.absorb(part)
             costs.append(t.total_cost / max(t.episodes, 1))
             ratios.append(t.successes / max(t.episodes, 1))
-        cost, ratio = mean_ci95(costs), mean_ci95(ratios, (0.0, 1.0))
+        cost, ratio = mean_ci95(costs, (0.0, math.inf)), mean_ci95(ratios, (0.0, 1.0))
         return {"seeds": [r.config.seed for r in self.replicates],
                 "cost_per_episode": [round(c, 1) for c in costs],
                 "cost_per_episode_mean": round(cost[0], 1),
