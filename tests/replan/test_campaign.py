@@ -78,6 +78,7 @@ def test_replicates_merge_and_report(tmp_path: Path, capsys: pytest.CaptureFixtu
         assert 0 <= lo <= r["cost_per_episode_mean"] <= hi  # a cost is never below 0
     page = (tmp_path / "rep" / "index.html").read_text(encoding="utf-8")
     assert "<h2>Replicates</h2>" in page and 'src="replicates.png"' in page
+    assert "<h1>vgp experiment: 2 episodes, 3 replicates, seeds 5..7, " in page
     assert f"<td>{three['replan']['replicates']['cost_per_episode_mean']:.0f}</td>" in page
     assert (tmp_path / "rep" / "replicates.png").stat().st_size > 5000
 
@@ -107,3 +108,14 @@ def test_db_takes_one_sequential_replicate(tmp_path: Path,
                                            capsys: pytest.CaptureFixture[str]) -> None:
     assert main([*TINY, "--replicates", "2", "--db", str(tmp_path / "b.sqlite")]) == 2
     assert "--db keeps one campaign's plan base" in capsys.readouterr().err
+
+
+def test_replicate_report_draws_in_chromium(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    from tests.replan.test_report import _browse, _check_images
+
+    folder = tmp_path / "campaign"
+    _experiment(capsys, "--replicates", "2", "--domain", "mixed", "--report", str(folder))
+    seen = _browse(folder / "index.html", tmp_path / "page.png")
+    _check_images(seen, folder, 2)  # the learning plot and the replicates' error bars
+    assert any(src == "replicates.png" for src, *_ in seen["images"])  # type: ignore[attr-defined]

@@ -106,7 +106,9 @@ def write_experiment_report(folder: str | Path, result: Result, table: dict[str,
     save(experiment_figure(result), out / "learning.png")
     (out / "experiment.json").write_text(json.dumps(table, indent=1), encoding="utf-8")
     cfg = result.config
-    title = (f"vgp experiment: {cfg.episodes} episodes, seed {cfg.seed}, disturbances "
+    seeds = (f"{len(result.replicates)} replicates, seeds {cfg.seed}.."
+             f"{result.replicates[-1].config.seed}" if result.replicates else f"seed {cfg.seed}")
+    title = (f"vgp experiment: {cfg.episodes} episodes, {seeds}, disturbances "
              f"{cfg.events:g} per step")
     rows = ["<tr><th>policy</th><th>domain</th><th>successes</th><th>total cost</th>"
             "<th>travel [mm]</th><th>planning [s]</th><th>stability</th>"
