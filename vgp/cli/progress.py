@@ -23,12 +23,13 @@ def on_terminal(args: argparse.Namespace) -> bool:
 
 
 class Bar:
-    """A job of ``total`` units. On a terminal, a rich bar whose :meth:`log` lines scroll
-    above it; elsewhere :meth:`log` writes plain lines (none with ``quiet``) and there is no
-    bar."""
+    """A job of ``total`` units (None: not known ahead). On a terminal, a rich bar whose
+    :meth:`log` lines scroll above it; elsewhere :meth:`log` writes plain lines (none with
+    ``quiet``) and there is no bar; ``enabled=False``: no bar anywhere."""
 
-    def __init__(self, args: argparse.Namespace, total: int, description: str) -> None:
-        self.live = on_terminal(args)
+    def __init__(self, args: argparse.Namespace, total: int | None, description: str,
+                 enabled: bool = True) -> None:
+        self.live = enabled and on_terminal(args)
         self.quiet = bool(getattr(args, "quiet", False))
         self._progress: Any = None
         if self.live:
@@ -45,7 +46,7 @@ class Bar:
             self._progress = Progress(
                 TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                 TimeElapsedColumn(), TimeRemainingColumn(), console=Console(stderr=True),
-                transient=True)
+                transient=True, redirect_stdout=False, redirect_stderr=False)
             self._task = self._progress.add_task(description, total=total)
 
     def __enter__(self) -> Bar:
@@ -65,10 +66,28 @@ class Bar:
             sys.stderr.write(text + "\n")
             sys.stderr.flush()
 
+    def print(self, text: str) -> None:
+        """A line of the job's output (a benchmark's row): on stdout, above the bar when both
+        share the terminal."""
+        if self._progress is not None and sys.stdout.isatty():
+            self._progress.console.print(text, markup=False, highlight=False)
+        else:
+            sys.stdout.write(text + "\n")
+            sys.stdout.flush()
+
     def advance(self, description: str | None = None) -> None:
         if self._progress is not None:
             kwargs = {} if description is None else {"description": description}
             self._progress.update(self._task, advance=1, **kwargs)
+
+
+def video_bar(args: argparse.Namespace, frames: Any) -> Bar:
+    """A bar counting the video's frames as ``frames`` (a :class:`vgp.exec.video.Frames`, or
+    None: no video, no bar) writes them; how many there will be is not known ahead."""
+    bar = Bar(args, None, "video", enabled=frames is not None)
+    if frames is not None and bar.live:
+        frames.on_frame = lambda n: bar.advance(f"video: {n / frames.fps:.1f} s written")
+    return bar
 
 
 class CostLines:
