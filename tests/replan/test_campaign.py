@@ -119,3 +119,17 @@ def test_replicate_report_draws_in_chromium(tmp_path: Path,
     seen = _browse(folder / "index.html", tmp_path / "page.png")
     _check_images(seen, folder, 2)  # the learning plot and the replicates' error bars
     assert any(src == "replicates.png" for src, *_ in seen["images"])  # type: ignore[attr-defined]
+
+
+def test_an_address_nothing_listens_on_is_one_line_not_minutes_of_retries(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("ray")
+    import socket
+
+    with socket.socket() as s:  # a port that was free a moment ago: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    assert main([*TINY, "--ray-address", f"127.0.0.1:{port}"]) == 2
+    err = capsys.readouterr().err
+    assert err == f"--ray-address 127.0.0.1:{port}: cannot connect to 127.0.0.1:{port} " \
+        "(Connection refused)\n"

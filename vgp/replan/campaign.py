@@ -66,6 +66,7 @@ def _on_ray(fn: Callable[[A], R], args_list: Sequence[A], workers: int, address:
                                    "log_to_driver": False, "configure_logging": True}
         try:
             if address:
+                _probe(address)
                 ray.init(address=address, **options)
             else:
                 ray.init(num_cpus=workers, **options)
@@ -92,6 +93,29 @@ def _on_ray(fn: Callable[[A], R], args_list: Sequence[A], workers: int, address:
     finally:
         if started_here:
             ray.shutdown()
+
+
+PROBE_S = 5.0  # [s] to open a connection to a cluster's address before Ray is asked to join
+
+
+def _probe(address: str) -> None:
+    """Refuse an address nothing listens on: Ray itself retries such an address for minutes.
+    ``auto`` and forms without a port are left to Ray."""
+    import socket
+    from urllib.parse import urlsplit
+
+    parts = urlsplit(address if "://" in address else f"ray://{address}")
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        raise InputError(f"--ray-address {address!r}: the port is not a number") from None
+    if host is None or port is None:
+        return
+    try:
+        socket.create_connection((host, port), timeout=PROBE_S).close()
+    except OSError as e:
+        raise InputError(f"--ray-address {address}: cannot connect to {host}:{port} "
+                         f"({e.strerror or e})") from None
 
 
 def _call(fn: Callable[[A], R], a: A) -> R:
