@@ -513,16 +513,23 @@ def _grid_to_pixel(fit: BoardFit, height_m: float) -> FloatArray:
                       np.float64)
 
 
-def world_points(depth_m: NDArray[np.floating], pose: CameraPose, intr: Intrinsics
-                 ) -> FloatArray:
-    """World points (H, W, 3) of a depth image (distance along the camera axis [m])."""
+def world_points(depth_m: NDArray[np.floating], pose: CameraPose, intr: Intrinsics,
+                 step: int = 1) -> FloatArray:
+    """World points (H / step, W / step, 3) of every ``step``-th pixel of a depth image
+    (distance along the camera axis [m])."""
     if depth_m.shape != (intr.height, intr.width):
         raise VisionError(f"depth image is {depth_m.shape}, intrinsics are for "
                           f"{intr.height}x{intr.width}")
-    d = np.asarray(depth_m, np.float64)
-    vv, uu = np.mgrid[0 : intr.height, 0 : intr.width]
-    cam = np.stack([(uu - intr.cx) / intr.fx * d, (vv - intr.cy) / intr.fy * d, d], axis=-1)
-    return np.asarray((cam - pose.translation) @ pose.rotation, np.float64)
+    d = np.asarray(depth_m[::step, ::step], np.float64)
+    rx = (np.arange(0, intr.width, step) - intr.cx) / intr.fx
+    ry = (np.arange(0, intr.height, step) - intr.cy) / intr.fy
+    # world = R^T (cam - t), cam = d (rx, ry, 1): per axis an affine map of d rx, d ry, d.
+    rot, t = pose.rotation, pose.translation
+    out = np.empty((*d.shape, 3), np.float64)
+    for k in range(3):
+        a, b, c = rot[0, k], rot[1, k], rot[2, k]
+        out[..., k] = d * (a * rx[None, :] + b * ry[:, None] + c) - float(rot[:, k] @ t)
+    return out
 
 
 @dataclass(frozen=True)
@@ -623,14 +630,14 @@ def plane_from_pose(pose: CameraPose, plane_z_m: float) -> Plane:
     return Plane(n, -float(n @ pose.translation) - plane_z_m)
 
 
-def height_image(depth_m: NDArray[np.floating], plane: Plane, intr: Intrinsics
-                 ) -> NDArray[np.float32]:
-    """Height above the board plane [m] of every pixel of a depth image."""
+def height_image(depth_m: NDArray[np.floating], plane: Plane, intr: Intrinsics,
+                 step: int = 1) -> NDArray[np.float32]:
+    """Height above the board plane [m] of every ``step``-th pixel of a depth image."""
     h, w = depth_m.shape
-    rx = ((np.arange(w, dtype=np.float32) - intr.cx) / intr.fx)[None, :]
-    ry = ((np.arange(h, dtype=np.float32) - intr.cy) / intr.fy)[:, None]
+    rx = ((np.arange(0, w, step, dtype=np.float32) - intr.cx) / intr.fx)[None, :]
+    ry = ((np.arange(0, h, step, dtype=np.float32) - intr.cy) / intr.fy)[:, None]
     n = plane.normal.astype(np.float32)
-    d = np.asarray(depth_m, np.float32)
+    d = np.asarray(depth_m[::step, ::step], np.float32)
     return np.asarray(d * (n[0] * rx + n[1] * ry + n[2]) + np.float32(plane.offset), np.float32)
 
 

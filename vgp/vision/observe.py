@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from vgp.model.mixed_pieces import Cell, Grid, MixedPiecesScenario
 from vgp.model.port import PortScenario, Size
 from vgp.vision import VisionError
+from vgp.vision._blas import single_thread_blas
 from vgp.vision.blocks import BlockConfig, BlockPose, block_coverage, read_blocks
 from vgp.vision.board import (
     BoardFit,
@@ -231,6 +232,9 @@ def light_normalised(board: NDArray[np.uint8], rgb: NDArray[np.uint8], fit: Boar
     return np.asarray(cv2.transform(board, np.diag(g).astype(np.float32)), np.uint8)
 
 
+#: Pixel step of the port's depth points (stack heights, large containers).
+PORT_DEPTH_STEP = 2
+
 #: Cells of view beyond the board's edge where blocks are looked for.
 BLOCK_MARGIN = 1
 
@@ -255,6 +259,12 @@ def _pose_fields(pose: BlockPose | None, cell_m: float
 def read_board(frame: Frame, layout: BoardLayout, recogniser: LetterRecogniser | None = None
                ) -> Observation:
     """Find, rectify and read the mixed-pieces board in one frame."""
+    with single_thread_blas():  # a frame's small products lose to BLAS threads
+        return _read_board(frame, layout, recogniser)
+
+
+def _read_board(frame: Frame, layout: BoardLayout, recogniser: LetterRecogniser | None
+                ) -> Observation:
     rec = recogniser or LetterRecogniser.load()
     t0 = time.perf_counter()
     geom = board_geometry(layout)
@@ -475,18 +485,17 @@ def _joined(points_m: NDArray[np.float64], geom: GridGeometry, pitch_m: float,
                       (cnt.reshape(t.shape[0], -1) >= 4))
 
 
-def _window_crop(rgb: NDArray[np.uint8], depth: NDArray[np.float32], fit: BoardFit,
-                 plane: Plane, col0: float, row0: float, height_m: float, top_share: float,
-                 cell_px: int = CELL_PX) -> NDArray[np.uint8]:
-    """A one-cell top view at ``height_m`` whose top-left is at grid (col0, row0), with every
-    pixel lower than ``top_share * height_m`` painted the board colour (``top_faces_only``)."""
+def _tier_view(rgb: NDArray[np.uint8], depth: NDArray[np.float32], fit: BoardFit,
+               plane: Plane, height_m: float, top_share: float) -> NDArray[np.uint8]:
+    """The grid's top view at ``height_m`` with half a cell more on the right (a large
+    container's crop is centred on two cells), every pixel lower than ``top_share *
+    height_m`` painted the board colour (``top_faces_only``)."""
     g = fit.geometry
-    sub = GridGeometry(1, 1, g.cell_m, tuple(g.world(np.array([col0]), np.array([row0]))[0, :2]),
-                       g.plane_z_m, g.row_dir, g.col_dir)
-    sub_fit = BoardFit(fit.corners_px, fit.pose, fit.intrinsics, sub, fit.reprojection_px)
-    crop = np.asarray(rectify(rgb, sub_fit, height_m, cell_px), np.uint8)
-    heights = rectified_heights(depth, sub_fit, plane, height_m, cell_px)
-    return top_faces_only(crop, heights, height_m, top_share)
+    wide = replace(g, cols=g.cols + 1)
+    wide_fit = BoardFit(fit.corners_px, fit.pose, fit.intrinsics, wide, fit.reprojection_px)
+    view = np.asarray(rectify(rgb, wide_fit, height_m), np.uint8)
+    heights = rectified_heights(depth, wide_fit, plane, height_m)
+    return top_faces_only(view, heights, height_m, top_share)
 
 
 def _port_fit(frame: Frame, layout: PortLayout, geom: GridGeometry) -> tuple[BoardFit, Plane]:
@@ -531,14 +540,24 @@ def read_port(frame: Frame, scenario: PortScenario, layout: PortLayout,
     """Stack heights (depth) and top labels (RGB) of every stack of the port."""
     if frame.depth is None:
         raise VisionError("observing the port needs the depth image")
+    with single_thread_blas():  # a frame's small products lose to BLAS threads
+        return _read_port(frame, scenario, layout, recogniser)
+
+
+def _read_port(frame: Frame, scenario: PortScenario, layout: PortLayout,
+               recogniser: LetterRecogniser | None) -> PortObservation:
+    assert frame.depth is not None
     rec = recogniser or LetterRecogniser.load()
     t0 = time.perf_counter()
     geom = port_geometry(layout)
     fit, plane = _port_fit(frame, layout, geom)
-    pts = world_points(frame.depth, fit.pose, fit.intrinsics)
-    pts[..., 2] = geom.plane_z_m + height_image(frame.depth, plane, fit.intrinsics)
+    # Every other pixel: a stack's central window still holds over a hundred points, and
+    # the depth pipeline costs a quarter.
+    step = PORT_DEPTH_STEP
+    pts = world_points(frame.depth, fit.pose, fit.intrinsics, step)
+    pts[..., 2] = geom.plane_z_m + height_image(frame.depth, plane, fit.intrinsics, step)
     pitch = layout.pitch_m
-    hm = stack_heights(pts, geom, pitch, scenario.max_height)
+    hm = stack_heights(pts, geom, pitch, scenario.max_height, min_points=20 // step ** 2)
     joined = _joined(pts, geom, pitch, hm)
     rows, cols = geom.rows, geom.cols
     partner: dict[tuple[int, int], int] = {}
@@ -555,22 +574,27 @@ def read_port(frame: Frame, scenario: PortScenario, layout: PortLayout,
     gain = light_gain(frame.rgb, fit, per_channel=False)
     crops: list[NDArray[np.uint8]] = []
     owners: list[tuple[int, int]] = []
+    tops: dict[int, NDArray[np.uint8]] = {}  # per tier: the whole grid's top view there
+    s = CELL_PX
     for r in range(rows):
         for c in range(cols):
             h = int(hm.tiers[r, c])
             if h <= 0 or partner.get((r, c), c + 1) < c:
                 continue
-            height_m = h * pitch
-            share = (h - 0.3) / h  # what is 0.3 tier below the top is not the top face
+            if h not in tops:
+                # One top view per tier seen, the top faces of that tier cut from it.
+                tops[h] = _tier_view(frame.rgb, frame.depth, fit, plane, h * pitch,
+                                     (h - 0.3) / h)  # 0.3 tier below the top: no top face
+            view = tops[h]
             if (r, c) in partner:
-                crop = _window_crop(frame.rgb, frame.depth, fit, plane, c + 0.5, r, height_m,
-                                    share)
+                # Centred on the two cells, whose half-cell shift is 25 px of the view.
+                crop = view[r * s: (r + 1) * s, c * s + s // 2: (c + 1) * s + s // 2].copy()
                 # Paint out the face's far ends: the reader knows square faces in a cell.
                 gap = round(0.1 * CELL_PX)
                 crop[:, :gap] = BOARD_FILL
                 crop[:, CELL_PX - gap :] = BOARD_FILL
             else:
-                crop = _window_crop(frame.rgb, frame.depth, fit, plane, c, r, height_m, share)
+                crop = view[r * s: (r + 1) * s, c * s: (c + 1) * s]
             crops.append(light_normalised(crop, frame.rgb, fit, gain))
             owners.append((r, c))
     # The letter on a top face names a container through the scene's labelling

@@ -60,6 +60,8 @@ class RegisterConfig:
     min_correlation: float = 0.75
     coarse: int = 4  # raster cells of the coarse stages, in fine ones
     blur_m: tuple[float, ...] = (0.02, 0.005, 0.0025)  # ECC blur: coarse, then fine stages
+    ecc_iterations: int = 30
+    ecc_eps: float = 1e-5  # ECC stops when its correlation gains less than this
 
 
 @dataclass(frozen=True)
@@ -76,11 +78,19 @@ class Registration:
 
 def camera_points(depth_m: NDArray[np.floating], intr: Intrinsics, step: int
                   ) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """Camera-frame points (N, 3) of every ``step``-th pixel (row-major) and their validity."""
-    d = np.asarray(depth_m, np.float64)[::step, ::step]
-    vv, uu = np.mgrid[0 : depth_m.shape[0] : step, 0 : depth_m.shape[1] : step]
-    pts = np.stack([(uu - intr.cx) / intr.fx * d, (vv - intr.cy) / intr.fy * d, d], axis=-1)
-    return pts.reshape(-1, 3), (np.isfinite(d) & (d > 0)).ravel()
+    """Camera-frame points (3, N) of every ``step``-th pixel (row-major) and their validity.
+
+    Coordinates are rows, not columns: selections and means along a contiguous axis are
+    several times faster than on (N, 3) rows.
+    """
+    d = np.asarray(depth_m[::step, ::step], np.float64)
+    rx = (np.arange(0, depth_m.shape[1], step) - intr.cx) / intr.fx
+    ry = (np.arange(0, depth_m.shape[0], step) - intr.cy) / intr.fy
+    pts = np.empty((3, d.size), np.float64)
+    pts[0] = (d * rx[None, :]).ravel()
+    pts[1] = (d * ry[:, None]).ravel()
+    pts[2] = d.ravel()
+    return pts, (np.isfinite(d) & (d > 0)).ravel()
 
 
 def ground_plane(depth_m: NDArray[np.floating], intr: Intrinsics, prior: CameraPose,
@@ -88,27 +98,27 @@ def ground_plane(depth_m: NDArray[np.floating], intr: Intrinsics, prior: CameraP
     """The dominant plane (table, floor, deck) in the camera frame, from depth."""
     cfg = cfg or RegisterConfig()
     pts, ok = camera_points(depth_m, intr, cfg.plane_step)
-    pts = pts[ok]
-    if len(pts) < 100:
+    pts = pts[:, ok]
+    if pts.shape[1] < 100:
         raise BoardNotFound("no depth to fit the ground plane to")
     guess = plane_from_pose(prior, plane_z_m)
-    h = pts @ guess.normal + guess.offset
+    h = guess.normal @ pts + guess.offset
     # Most of the view is table: the median moves the guess onto it (a camera height error).
     h0 = float(np.median(h))
     keep = np.abs(h - h0) < cfg.first_tol_m
     normal, offset, rms = guess.normal, guess.offset - h0, 0.0
     for _ in range(4):
-        sel = pts[keep]
-        if len(sel) < 100:
+        sel = pts[:, keep]
+        if sel.shape[1] < 100:
             raise BoardNotFound("too few points near the ground plane")
-        centre = sel.mean(axis=0)
-        q = sel - centre
-        _, vecs = np.linalg.eigh(q.T @ q)
+        centre = sel.mean(axis=1)
+        q = sel - centre[:, None]
+        _, vecs = np.linalg.eigh(q @ q.T)
         normal = vecs[:, 0]
         if normal @ guess.normal < 0:
             normal = -normal
         offset = -float(normal @ centre)
-        r = pts @ normal + offset
+        r = normal @ pts + offset
         rms = float(np.sqrt(np.mean(r[keep] ** 2)))
         keep = np.abs(r) < max(3 * rms, cfg.min_tol_m)
     if offset <= 0:
@@ -156,7 +166,8 @@ def _raster(rects: Sequence[Rect], origin: tuple[float, float], res: float,
 
 def _ecc(template: NDArray[np.float32], seen_known: NDArray[np.float32],
          known: NDArray[np.float32], warp: NDArray[np.float32],
-         stages: Sequence[tuple[float, int]]) -> tuple[float, NDArray[np.float32]]:
+         stages: Sequence[tuple[float, int]], cfg: RegisterConfig
+         ) -> tuple[float, NDArray[np.float32]]:
     """ECC stages (blur sigma [raster cells], motion) from ``warp``: the correlation and the
     warp (template raster -> seen raster). ``seen_known`` is the seen image times ``known``,
     the share of known points: the seen image is blurred over known cells only."""
@@ -173,7 +184,8 @@ def _ecc(template: NDArray[np.float32], seen_known: NDArray[np.float32],
         try:
             corr, found = cv2.findTransformECC(
                 t, s, warp, motion,
-                (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, 200, 1e-8), mask)
+                (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_COUNT, cfg.ecc_iterations,
+                 cfg.ecc_eps), mask)
         except cv2.error as e:
             raise BoardNotFound(f"the port's footprint does not fit: {e.msg}") from None
         warp = np.asarray(found, np.float32)
@@ -193,8 +205,9 @@ def register_footprint(rgb: UInt8Array, depth_m: NDArray[np.floating], intr: Int
     plane = ground_plane(depth_m, intr, prior, plane_z_m, cfg)
     pose1 = level_pose(prior, plane, plane_z_m)
     pts, ok = camera_points(depth_m, intr, cfg.step)
-    world = (pts - pose1.translation) @ pose1.rotation
-    height = pts @ plane.normal + plane.offset
+    pts = pts[:, ok]
+    world = pose1.rotation.T @ (pts - pose1.translation[:, None])
+    height = plane.normal @ pts + plane.offset
     board = board_mask(rgb, detect)
     hsv = cv2.cvtColor(np.ascontiguousarray(rgb[:: cfg.step, :: cfg.step]), cv2.COLOR_RGB2HSV)
     deck = cv2.inRange(hsv, np.array([cfg.deck_hue[0], cfg.deck_min_saturation, 25], np.uint8),
@@ -202,8 +215,7 @@ def register_footprint(rgb: UInt8Array, depth_m: NDArray[np.floating], intr: Int
     coloured = (board[:: cfg.step, :: cfg.step] > 0) | (deck > 0)
     # A container's walls count down to the floor: only the ones facing away from the
     # camera's axis show, and leaving them out would pull the footprint towards it.
-    fg = (coloured.ravel() | (height > max(cfg.raised_m, 4 * plane.rms_m)))[ok]
-    world = world[ok]
+    fg = coloured.ravel()[ok] | (height > max(cfg.raised_m, 4 * plane.rms_m))
 
     res = max(cfg.min_res_m, cfg.res_share * pitch_m)
     xs0 = min(r[0] for r in rects) - cfg.pad_m
@@ -215,8 +227,8 @@ def register_footprint(rgb: UInt8Array, depth_m: NDArray[np.floating], intr: Int
     origin = (xs0, ys0)
     # The share of each raster cell's points that belong to the footprint: a soft image whose
     # edges fall between cells as the true ones do.
-    ix = np.floor((world[:, 0] - xs0) / res).astype(np.int64)
-    iy = np.floor((world[:, 1] - ys0) / res).astype(np.int64)
+    ix = np.floor((world[0] - xs0) / res).astype(np.int64)
+    iy = np.floor((world[1] - ys0) / res).astype(np.int64)
     inside = (ix >= 0) & (ix < shape[1]) & (iy >= 0) & (iy < shape[0])
     flat = iy[inside] * shape[1] + ix[inside]
     n_all = np.bincount(flat, minlength=shape[0] * shape[1]).reshape(shape)
@@ -238,12 +250,12 @@ def register_footprint(rgb: UInt8Array, depth_m: NDArray[np.floating], intr: Int
                   for x in (template, seen * valid, valid))
     warp = _ecc(t4, s4, v4, np.eye(2, 3, dtype=np.float32),
                 [(cfg.blur_m[0] / (f * res), cv2.MOTION_TRANSLATION),
-                 (cfg.blur_m[0] / (f * res), cv2.MOTION_EUCLIDEAN)])[1]
+                 (cfg.blur_m[0] / (f * res), cv2.MOTION_EUCLIDEAN)], cfg)[1]
     # Coarse pixel j is centred on fine pixel f j + (f - 1) / 2.
     c = np.full(2, (f - 1) / 2)
     warp = np.column_stack([warp[:, :2], f * warp[:, 2] + c - warp[:, :2] @ c]).astype(np.float32)
     corr, warp = _ecc(template, seen * valid, valid, warp,
-                      [(b / res, cv2.MOTION_EUCLIDEAN) for b in cfg.blur_m[1:]])
+                      [(b / res, cv2.MOTION_EUCLIDEAN) for b in cfg.blur_m[1:]], cfg)
     if corr < cfg.min_correlation:
         raise BoardNotFound(f"the port's footprint fits badly (correlation {corr:.2f})")
     # warp: raster of the true world -> raster of the levelled pose's world.
