@@ -57,14 +57,6 @@ class BlockConfig:
     blur_accept: float = 0.99  # confidence a blurred letter needs
 
 
-def _rotation(cx: float, cy: float, yaw_deg: float, s: int) -> NDArray[np.float64]:
-    """Affine map of the board to an ``s`` square patch centred on (cx, cy), turned upright."""
-    m = cv2.getRotationMatrix2D((cx, cy), -yaw_deg, 1.0)
-    m[0, 2] += s / 2 - 0.5 - cx
-    m[1, 2] += s / 2 - 0.5 - cy
-    return np.asarray(m, np.float64)
-
-
 def blur_factor(grey: UInt8Array, rec: LetterRecogniser, cfg: BlockConfig) -> FloatArray:
     """Per upright patch, the factor on its confidence that makes a blurred letter need more.
 
@@ -169,21 +161,34 @@ def block_patches(board: UInt8Array, poses: list[BlockPose], yaws: list[float],
                   fill: tuple[int, int, int], cfg: BlockConfig | None = None, margin: int = 0
                   ) -> UInt8Array:
     """(B, 50, 50, 3) upright, centred patches of ``board`` (one per pose, turned by the
-    matching ``yaws``), everything outside the face's square painted ``fill``."""
+    matching ``yaws``), everything outside the face's square painted ``fill``.
+
+    One ``cv2.remap`` cuts them all: each patch pixel's board coordinates come from its
+    pose's rotation about the face centre (what ``warpAffine`` per patch did, one call each).
+    """
     c = cfg or BlockConfig()
     s = CELL_PX
-    out = np.empty((len(poses), s, s, 3), np.uint8)
+    b = len(poses)
+    if b == 0:
+        return np.empty((0, s, s, 3), np.uint8)
+    cx = np.array([(margin + p.col + 0.5 + p.offset[0]) * s - 0.5 for p in poses])
+    cy = np.array([(margin + p.row + 0.5 + p.offset[1]) * s - 0.5 for p in poses])
+    # Patch pixel (u, v) shows the board at the face centre plus (u, v) from the patch
+    # centre turned by the yaw (counter-clockwise in the top view, y down).
+    a = np.radians(np.asarray(yaws, np.float64))
+    cs, sn = np.cos(a)[:, None, None], np.sin(a)[:, None, None]
+    d = np.arange(s, dtype=np.float64) - (s / 2 - 0.5)
+    du, dv = d[None, None, :], d[None, :, None]
+    map_x = (cx[:, None, None] + cs * du + sn * dv).astype(np.float32).reshape(b * s, s)
+    map_y = (cy[:, None, None] - sn * du + cs * dv).astype(np.float32).reshape(b * s, s)
+    out = np.asarray(cv2.remap(board, map_x, map_y, cv2.INTER_LINEAR,
+                               borderMode=cv2.BORDER_CONSTANT, borderValue=fill),
+                     np.uint8).reshape(b, s, s, 3)
     half = c.face_side * s / 2 + 1.5  # the face plus its anti-aliased edge
-    keep = np.zeros((s, s), np.uint8)
+    keep = np.zeros((s, s), np.bool_)
     lo, hi = math.floor(s / 2 - half), math.ceil(s / 2 + half)
-    keep[max(0, lo): hi, max(0, lo): hi] = 1
-    for i, (p, yaw) in enumerate(zip(poses, yaws, strict=True)):
-        cx = (margin + p.col + 0.5 + p.offset[0]) * s - 0.5
-        cy = (margin + p.row + 0.5 + p.offset[1]) * s - 0.5
-        patch = cv2.warpAffine(board, _rotation(cx, cy, yaw, s), (s, s), flags=cv2.INTER_LINEAR,
-                               borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
-        out[i] = fill
-        cv2.copyTo(patch, keep, out[i])
+    keep[max(0, lo): hi, max(0, lo): hi] = True
+    out[:, ~keep] = fill
     return out
 
 

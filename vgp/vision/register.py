@@ -98,7 +98,7 @@ def ground_plane(depth_m: NDArray[np.floating], intr: Intrinsics, prior: CameraP
     """The dominant plane (table, floor, deck) in the camera frame, from depth."""
     cfg = cfg or RegisterConfig()
     pts, ok = camera_points(depth_m, intr, cfg.plane_step)
-    pts = pts[:, ok]
+    pts = np.compress(ok, pts, axis=1)
     if pts.shape[1] < 100:
         raise BoardNotFound("no depth to fit the ground plane to")
     guess = plane_from_pose(prior, plane_z_m)
@@ -108,7 +108,7 @@ def ground_plane(depth_m: NDArray[np.floating], intr: Intrinsics, prior: CameraP
     keep = np.abs(h - h0) < cfg.first_tol_m
     normal, offset, rms = guess.normal, guess.offset - h0, 0.0
     for _ in range(4):
-        sel = pts[:, keep]
+        sel = np.compress(keep, pts, axis=1)  # C-ordered, unlike pts[:, keep]
         if sel.shape[1] < 100:
             raise BoardNotFound("too few points near the ground plane")
         centre = sel.mean(axis=1)
@@ -119,7 +119,7 @@ def ground_plane(depth_m: NDArray[np.floating], intr: Intrinsics, prior: CameraP
             normal = -normal
         offset = -float(normal @ centre)
         r = normal @ pts + offset
-        rms = float(np.sqrt(np.mean(r[keep] ** 2)))
+        rms = float(np.sqrt(np.mean(np.compress(keep, r) ** 2)))
         keep = np.abs(r) < max(3 * rms, cfg.min_tol_m)
     if offset <= 0:
         raise BoardNotFound("the ground plane fitted to depth is not under the camera")
@@ -205,7 +205,7 @@ def register_footprint(rgb: UInt8Array, depth_m: NDArray[np.floating], intr: Int
     plane = ground_plane(depth_m, intr, prior, plane_z_m, cfg)
     pose1 = level_pose(prior, plane, plane_z_m)
     pts, ok = camera_points(depth_m, intr, cfg.step)
-    pts = pts[:, ok]
+    pts = np.compress(ok, pts, axis=1)
     world = pose1.rotation.T @ (pts - pose1.translation[:, None])
     height = plane.normal @ pts + plane.offset
     board = board_mask(rgb, detect)
