@@ -1,15 +1,17 @@
 """Vision robustness: renders of the project's own scenes under the conditions a real cell sees.
 
     nice -n 5 .venv/bin/python bench/vision_robustness.py [--n 50] [--port-n 20] [--seed 16]
-        [--only yaw45,tint-warm] [--size 640]
+        [--only yaw45,tint-warm] [--size 640] [--model a.npz --model b.npz]
 
 Each mixed-pieces frame is a random 8x8 board (``generate``, 0..64 blocks) built by
 ``vgp.exec``; the blocks are then turned and pushed off their cell centres as the condition
 says (each block's pose is drawn until it overlaps no block already placed, up to 30 tries,
 else the block is left out: a real board cannot hold interpenetrating blocks), the scene is
 rendered from the top camera under the condition's light, tint, blur, noise and camera error,
-and ``read_board`` reads it. Every condition also has the mild bench perturbation (camera
-<= 5 mm / 0.5 deg, light x0.9-1.1, blur <= 0.5 px, noise <= 2) unless it sets that itself.
+and ``read_board`` reads it (with each ``--model`` given: every model reads the same
+frames, one row each, so a retrained network is compared on equal terms). Every condition
+also has the mild bench perturbation (camera <= 5 mm / 0.5 deg, light x0.9-1.1, blur <= 0.5
+px, noise <= 2) unless it sets that itself.
 
 Per condition the table gives: frames, cells right (token ``letter``/``.`` equal to the
 simulator's ``world_state()``), cells read ``?``, cells *confidently wrong* (a letter or ``.``
@@ -49,14 +51,16 @@ import vgp.exec.scene as scene_module
 from vgp.exec.camera import Perturbation, capture, release_renderers
 from vgp.exec.port_sim import PortSimulation
 from vgp.exec.sim import Simulation
-from vgp.model.mixed_pieces import generate
+from vgp.model.mixed_pieces import Grid, generate
 from vgp.model.port import generate_port
 from vgp.vision import letters as letters_module
 from vgp.vision.board import BoardNotFound
 from vgp.vision.cells import LetterRecogniser
 from vgp.vision.compare import port_top_view
 from vgp.vision.observe import PortObservation, read_board, read_port
+from vgp.world.camera import Frame
 from vgp.world.glyphs import Colour, shade
+from vgp.world.layout import BoardLayout
 
 Range = tuple[float, float]
 
@@ -233,9 +237,43 @@ HEADER = ("| condition | frames | cells right | `?` | confidently wrong | boards
           "| CPU ms median / p95 |\n|---|---|---|---|---|---|---|---|")
 
 
-def run_mixed(c: Condition, k: int, n: int, seed: int, size: int, rec: LetterRecogniser,
-              verbose: bool) -> Row:
-    row = Row(c.name)
+def _score_mixed(row: Row, i: int, frame: Frame, layout: BoardLayout, truth: Grid,
+                 rec: LetterRecogniser) -> None:
+    """Read one frame with ``rec`` and count its cells into ``row``."""
+    row.frames += 1
+    c0 = time.process_time()
+    try:
+        obs = read_board(frame, layout, rec)
+    except BoardNotFound as e:
+        row.add_time(time.process_time() - c0)
+        row.lost += 1
+        row.cells += 64
+        row.unknown += 64
+        row.example(f"frame {i}: board not found: {str(e)[:90]}")
+        return
+    row.add_time(time.process_time() - c0)
+    ok = True
+    for orow, trow in zip(obs.cells, truth, strict=True):
+        for cell, t in zip(orow, trow, strict=True):
+            want = t or "."
+            row.cells += 1
+            if cell.token == want:
+                row.right += 1
+                continue
+            ok = False
+            if cell.token == "?":
+                row.unknown += 1
+            else:
+                row.wrong += 1
+                row.example(f"frame {i}: cell {cell.row},{cell.col} {want} read "
+                            f"{cell.token} (confidence {cell.confidence:.2f})")
+    row.exact += ok
+
+
+def run_mixed(c: Condition, k: int, n: int, seed: int, size: int,
+              recs: dict[str, LetterRecogniser], verbose: bool) -> list[Row]:
+    """One row per recogniser; every recogniser reads the same rendered frames."""
+    rows = {name: Row(c.name if len(recs) == 1 else f"{c.name} [{name}]") for name in recs}
     for i in range(n):
         rng = np.random.default_rng([seed, k, i])
         sc = generate(8, 8, int(rng.integers(0, 65)), int(rng.integers(1, 13)),
@@ -247,38 +285,13 @@ def run_mixed(c: Condition, k: int, n: int, seed: int, size: int, rec: LetterRec
         truth = sim.world_state().grid
         layout = sim.layout
         sim.close()
-        row.frames += 1
-        c0 = time.process_time()
-        try:
-            obs = read_board(frame, layout, rec)
-        except BoardNotFound as e:
-            row.add_time(time.process_time() - c0)
-            row.lost += 1
-            row.cells += 64
-            row.unknown += 64
-            row.example(f"frame {i}: board not found: {str(e)[:90]}")
-            continue
-        row.add_time(time.process_time() - c0)
-        ok = True
-        for orow, trow in zip(obs.cells, truth, strict=True):
-            for cell, t in zip(orow, trow, strict=True):
-                want = t or "."
-                row.cells += 1
-                if cell.token == want:
-                    row.right += 1
-                    continue
-                ok = False
-                if cell.token == "?":
-                    row.unknown += 1
-                else:
-                    row.wrong += 1
-                    row.example(f"frame {i}: cell {cell.row},{cell.col} {want} read "
-                                f"{cell.token} (confidence {cell.confidence:.2f})")
-        row.exact += ok
+        for name, rec in recs.items():
+            _score_mixed(rows[name], i, frame, layout, truth, rec)
     if verbose:
-        for e in row.examples or []:
-            print(f"    {c.name}: {e}")
-    return row
+        for row in rows.values():
+            for e in row.examples or []:
+                print(f"    {row.name}: {e}")
+    return list(rows.values())
 
 
 @dataclass(frozen=True)
@@ -377,19 +390,24 @@ def main() -> int:
     ap.add_argument("--only", default="", help="comma-separated condition names "
                     "(default: all)")
     ap.add_argument("--quiet", action="store_true", help="no per-error examples")
-    ap.add_argument("--model", type=Path, default=None,
-                    help="letter model (default: the shipped one)")
+    ap.add_argument("--model", type=Path, action="append", default=None,
+                    help="letter model; repeat it to compare models on the same frames, one "
+                    "row each (default: the shipped one)")
     args = ap.parse_args()
     only = {s for s in args.only.split(",") if s}
-    rec = LetterRecogniser.load(args.model)
+    recs = ({"shipped": LetterRecogniser.load()} if not args.model else
+            {m.stem: LetterRecogniser.load(m) for m in args.model})
+    rec = next(iter(recs.values()))  # the port rows: the first model
     t0 = time.perf_counter()
     print(f"vision robustness: seed {args.seed}, {args.size}x{args.size} px, load "
           f"{os.getloadavg()[0]:.2f}", flush=True)
     rows: list[Row] = []
     for k, c in enumerate(CONDITIONS):
         if not only or c.name in only:
-            rows.append(run_mixed(c, k, args.n, args.seed, args.size, rec, not args.quiet))
-            print(rows[-1].line(), flush=True)
+            got = run_mixed(c, k, args.n, args.seed, args.size, recs, not args.quiet)
+            rows.extend(got)
+            for r in got:
+                print(r.line(), flush=True)
     for k, pc in enumerate(PORT_CONDITIONS):
         if args.port_n and (not only or pc.name in only or "port" in only):
             rows.append(run_port(pc, k, args.port_n, args.seed, args.size, rec,
