@@ -22,7 +22,9 @@ def options_from(args: argparse.Namespace, started: float | None = None) -> Plan
     return PlanOptions(planner=args.planner, strategy=args.strategy, rules=rules,
                        time_limit=args.time_limit, anytime=args.anytime,
                        anytime_budget=args.anytime_budget, trace=args.trace,
-                       validator=getattr(args, "validate", "vgp"), on_better=on_better)
+                       validator=getattr(args, "validate", "vgp"), on_better=on_better,
+                       rollout_k=getattr(args, "rollout_k", 3),
+                       beam_width=getattr(args, "beam_width", 10))
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
@@ -52,12 +54,19 @@ def cmd_solve(args: argparse.Namespace) -> int:
         sys.stderr.write(f"{out.planner}: {out.status}: {out.message}\n")
     if not out.solved:
         return EXIT_NO_PLAN
-    text = format_plan(out.plan, out.cost)
+    text = format_plan(out.plan, out.cost, bound_note(out.extra))
     if args.output:
         write(text, args.output)
     elif not args.json:
         sys.stdout.write(text)
     return EXIT_OK
+
+
+def bound_note(extra: dict[str, Any]) -> str | None:
+    """The cost footer's comment where a lower bound is known: ``lower bound 20, gap 9.1%``."""
+    if "lower_bound" not in extra:
+        return None
+    return f"lower bound {extra['lower_bound']}, gap {100 * extra['gap']:.1f}%"
 
 
 def add_parser(sub: Any) -> None:
@@ -76,9 +85,19 @@ def add_parser(sub: Any) -> None:
                    "means-ends without grounding (default with rules when grounding would "
                    "exceed 100,000 actions: boards of 18x18 and up; no --trace; --anytime: "
                    "branch and bound over the rules' choices, cut by the rule file's "
-                   "lower bound), "
-                   "its plan checked by replaying it on the task instead of by "
+                   "lower bound); rollout: the pilot method over the rules' choices (each of "
+                   "the top --rollout-k children completed by the rules' first choices, the "
+                   "cheapest taken); beam: the best --beam-width states per depth by cost so "
+                   "far plus the rule file's lower bound (both need rules, never ground; "
+                   "--anytime widens them); lifted, rollout and beam have "
+                   "their plan checked by replaying it on the task instead of by "
                    "unified-planning (JSON: validated_by)")
+    s.add_argument("--rollout-k", type=positive_int, default=3, metavar="K",
+                   help="--strategy rollout: the children of each state that are completed "
+                   "(default 3)")
+    s.add_argument("--beam-width", type=positive_int, default=10, metavar="W",
+                   help="--strategy beam: the states kept per depth, each expanded into its "
+                   "top W children (default 10)")
     rules = s.add_mutually_exclusive_group()
     rules.add_argument("--rules", metavar="FILE",
                        help="control rules (default: the domain's .rules file beside it)")
@@ -110,7 +129,10 @@ def add_parser(sub: Any) -> None:
     s.add_argument("-o", "--output", metavar="PLAN", help="write the plan to PLAN")
     s.add_argument("--json", action="store_true",
                    help="print one JSON object (time_s: the whole command's seconds after "
-                   "start-up, loading and validation included)")
+                   "start-up, loading and validation included; lower_bound and gap = "
+                   "(cost - lower_bound) / cost where a bound is known: the rule file's "
+                   "(:lower-bound ...) on the start state, h-max on a ground task, or the "
+                   "cost of an optimal search)")
     add_quiet(s, "the summary line (planner, steps, time, rule file)")
     s.set_defaults(func=cmd_solve)
 

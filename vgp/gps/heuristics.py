@@ -177,3 +177,40 @@ def h_ff(gt: GroundTask, state: frozenset[int], rx: Relaxed, unit: bool = False)
     if plan is None:
         return INF
     return float(len(plan)) if unit else float(sum(gt.actions[i].cost + 1 for i in plan))
+
+
+def h_max(gt: GroundTask, state: frozenset[int]) -> float:
+    """h-max from ``state`` with the actions' own costs (no "plus one"): the costliest goal
+    fact's cheapest relaxed achievement, an admissible bound (negative preconditions and
+    goals are relaxed away; ``INF`` when a goal fact is unreachable even relaxed)."""
+    by_pre, adds, _, pre_count = _tables(gt, False)
+    cost = [float(a.cost) for a in gt.actions]
+    best = [INF] * len(gt.facts)
+    heap: list[tuple[float, int]] = [(0.0, f) for f in state]
+    for f in state:
+        best[f] = 0.0
+    for i in gt.no_pre:
+        for q in adds[i]:
+            if cost[i] < best[q]:
+                best[q] = cost[i]
+                heap.append((cost[i], q))
+    heapq.heapify(heap)
+    remaining = list(pre_count)
+    done = bytearray(len(gt.facts))
+    goals_left = len(gt.goal - state)
+    while heap and goals_left:
+        c, f = heapq.heappop(heap)
+        if done[f]:
+            continue
+        done[f] = 1
+        if f in gt.goal and f not in state:
+            goals_left -= 1
+        for i in by_pre[f]:
+            remaining[i] -= 1
+            if remaining[i] == 0:  # popped in cost order: c is the costliest precondition's
+                ci = c + cost[i]
+                for q in adds[i]:
+                    if ci < best[q]:
+                        best[q] = ci
+                        heapq.heappush(heap, (ci, q))
+    return max((best[g] for g in gt.goal), default=0.0)

@@ -32,11 +32,12 @@ def parse_action(text: str) -> Action:
     return Action(m.group(1).lower(), tuple(a.lower() for a in m.group(2).split()))
 
 
-def format_plan(actions: Sequence[Action], cost: int | None) -> str:
-    """IPC plan text (Fast Downward's writer): one action a line and a ``; cost = N`` footer."""
+def format_plan(actions: Sequence[Action], cost: int | None, note: str | None = None) -> str:
+    """IPC plan text (Fast Downward's writer): one action a line and a ``; cost = N`` footer,
+    ``note`` in parentheses after it (as Fast Downward's ``(unit cost)``)."""
     lines = [str(a) for a in actions]
     if cost is not None:
-        lines.append(f"; cost = {cost}")
+        lines.append(f"; cost = {cost}" + (f" ({note})" if note else ""))
     return "\n".join(lines) + "\n"
 
 

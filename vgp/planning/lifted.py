@@ -35,8 +35,34 @@ def branch_and_bound(problem: Problem, rules: RuleSet | None, time_limit: float,
     return _outcome(res, rules)
 
 
-def _outcome(res: LiftedResult, rules: RuleSet | None) -> Outcome:
-    extra: dict[str, Any] = {"strategy": "lifted", "validated_by": "vgp replay",
+def wide(problem: Problem, rules: RuleSet | None, strategy: str, width: int,
+         time_limit: float | None, budget: int | None, anytime: bool) -> Outcome:
+    """The rule-guided pilot (``rollout``, k = ``width``) or ``beam`` (W = ``width``) over the
+    lifted descent's choices; ``anytime``: widened until the limit or ``budget`` expansions."""
+    from vgp.rules.lifted.rollout import plan_lifted_wide
+
+    res = plan_lifted_wide(problem.task, rules, strategy, width, time_limit, budget, anytime)
+    out = _outcome(res, rules, strategy)
+    out.extra["search"] = res.search
+    return out
+
+
+def start_bound(problem: Problem, rules: RuleSet) -> float | None:
+    """The rule file's ``(:lower-bound E)`` on the start state (None: none declared)."""
+    from vgp.rules.lifted import LiftedPlanner
+
+    if rules.lower_bound is None:
+        return None
+    lp = LiftedPlanner(problem.task, rules)
+    try:
+        assert lp.lower_bound is not None
+        return lp.estimate(lp.lower_bound)
+    finally:
+        lp.close()
+
+
+def _outcome(res: LiftedResult, rules: RuleSet | None, strategy: str = "lifted") -> Outcome:
+    extra: dict[str, Any] = {"strategy": strategy, "validated_by": "vgp replay",
                              "steps": res.steps, "decisions": res.decisions}
     if res.first_cost is not None:
         extra["first_cost"] = res.first_cost

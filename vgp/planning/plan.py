@@ -8,6 +8,9 @@ input                                     engine
 ========================================  ================================================
 ``--planner fd`` / ``fd-opt``             Fast Downward through unified-planning
 ``--strategy lifted``                     the rules' lifted descent (no grounding)
+``--strategy rollout`` / ``beam``         the pilot method / beam search over the lifted
+                                          descent's choices (no grounding; rules needed);
+                                          ``anytime``: widened until the limit
 rules, no strategy, grounding estimated   the lifted descent; where it gives up, the ground
 above ``LIFTED_ABOVE`` actions            search with the time left
 otherwise                                 ground, then dfs (with rules) or gbfs (without),
@@ -20,6 +23,11 @@ otherwise                                 ground, then dfs (with rules) or gbfs 
                                           local search and probes. Never above the plan
                                           above, on any machine and any load
 ========================================  ================================================
+
+Every solved outcome carries ``lower_bound`` and ``gap`` = (cost - lower_bound) / cost (0 for
+a zero-cost plan) where a bound is known: the best of the rule file's ``(:lower-bound E)`` on
+the start state, h-max on the ground task where it was grounded, and the cost itself where
+the search was optimal (``fd-opt``).
 """
 
 from __future__ import annotations
@@ -30,18 +38,19 @@ import time
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
-from vgp.errors import PlanningError
+from vgp.errors import InputError, PlanningError
 from vgp.gps.engine import improve_plan
 from vgp.gps.engine import plan as search
 from vgp.gps.from_up import UnsupportedProblem
 from vgp.gps.ground import GroundTask
+from vgp.gps.heuristics import h_max
 from vgp.gps.replay import replay
 from vgp.gps.search import SearchResult
 from vgp.gps.task import gc_paused
 from vgp.planning import budget, lifted
 from vgp.planning.fd import plan_fd
 from vgp.planning.inputs import Problem
-from vgp.planning.options import PlanOptions
+from vgp.planning.options import WIDE, PlanOptions
 from vgp.planning.outcome import Outcome, Status
 from vgp.planning.session import PlanningSession
 from vgp.planning.validate import Verdict, validate
@@ -104,6 +113,10 @@ def plan(problem: Problem, options: PlanOptions | None = None,
                                      ) from None
     if options.validate:
         _validate(problem, out, deadline, validator)
+    if out.solved and options.planner == "fd-opt":
+        set_bound(out, out.cost)  # A* with an admissible heuristic: the cost is optimal
+    elif out.solved and "lower_bound" in out.extra:
+        set_bound(out, out.extra["lower_bound"])  # the gap to the validator's cost
     out.time_s = time.monotonic() - start
     return out
 
@@ -126,7 +139,14 @@ def _plan_gps(problem: Problem, options: PlanOptions, session: PlanningSession,
     strategy = options.strategy or ("dfs" if rules is not None else "gbfs")
     chosen = (options.strategy is None and rules is not None
               and session.prefer_lifted(problem.task))
-    if strategy == "lifted" or chosen:
+    if strategy in WIDE:
+        if rules is None:
+            raise InputError(f"--strategy {strategy} searches the rules' choices: it needs "
+                             "a rule file (--rules, or the domain's own)")
+        width = options.rollout_k if strategy == "rollout" else options.beam_width
+        found = _Found(lifted.wide(problem, rules, strategy, width, _left(deadline),
+                                   options.anytime_budget, options.improving))
+    elif strategy == "lifted" or chosen:
         found = _Found(lifted.descend(problem, rules, _left(deadline)))
         if chosen and not found.outcome.solved and _left(deadline, 0.0) > 0:
             # The descent is incomplete (it gives up on some general ports the ground search
@@ -136,9 +156,11 @@ def _plan_gps(problem: Problem, options: PlanOptions, session: PlanningSession,
         reserve = 0.0 if rules is None or options.time_limit is None else (
             RESCUE_SHARE * options.time_limit)
         found = _ground(problem, strategy, policy, rules, deadline, session, reserve)
-    if options.improving and found.outcome.solved:
+    if options.improving and found.outcome.solved and strategy not in WIDE:
         found = _improve(problem, found, rules, policy, options, deadline)
     out = found.outcome
+    if out.solved:
+        _bound(problem, found, rules)
     if rules is not None:
         path = session.rules_path(options.rules, problem.domain_path)
         if path is not None:
@@ -147,6 +169,29 @@ def _plan_gps(problem: Problem, options: PlanOptions, session: PlanningSession,
             out.extra.setdefault("rule_firings", dict(policy.firings))
             out.trace = policy.trace
     return out
+
+
+def _bound(problem: Problem, found: _Found, rules: RuleSet | None) -> None:
+    """``lower_bound`` and ``gap`` on a solved outcome, from what is known (the module)."""
+    bounds = []
+    if rules is not None and rules.lower_bound is not None:
+        b = lifted.start_bound(problem, rules)
+        if b is not None:
+            bounds.append(b)
+    if found.grounded is not None:
+        b = h_max(found.grounded, found.grounded.init)
+        if b < math.inf:
+            bounds.append(b)
+    set_bound(found.outcome, max(bounds) if bounds else None)
+
+
+def set_bound(out: Outcome, lower_bound: float | None) -> None:
+    """Record ``lower_bound`` (integral costs: rounded up) and the gap it leaves."""
+    if lower_bound is None or out.cost is None:
+        return
+    lb = math.ceil(lower_bound - 1e-9) if float(out.cost).is_integer() else lower_bound
+    out.extra["lower_bound"] = lb
+    out.extra["gap"] = round((out.cost - lb) / out.cost, 4) if out.cost else 0.0
 
 
 def _ground(problem: Problem, strategy: str, policy: RulePolicy | None,
