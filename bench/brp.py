@@ -15,6 +15,11 @@ Each instance (benchmarks/caserta, read as vgp import-brp does) is planned by:
   (``vgp.rules.lifted.search``: limited discrepancy, cut by the rule file's lower bound),
   ``--anytime-limit`` seconds in all (``--lifted-nodes N``: N expansions instead, so that
   the result does not depend on the machine);
+- ``rollout`` / ``rules-beam``: ``vgp solve --strategy rollout|beam --anytime`` (the pilot
+  method / beam search over the rules' choices, vgp.rules.lifted.rollout, widened until the
+  time is up), ``--wide-limit`` seconds per instance (``--wide-nodes N``: N expansions
+  instead); their ``lb`` is the bound ``--json`` reports (the rule file's lower bound on the
+  start state), checked against the optimum where it is known;
 - ``norules``: the gps engine without rules (its default gbfs);
 - ``fd`` / ``fd-opt``: Fast Downward lama-first / A* + LM-cut through unified-planning, on the
   ``--fd-classes`` only;
@@ -66,8 +71,8 @@ CLASSES = ("3x3", "3x5", "4x4", "4x6", "5x4", "5x6", "5x8", "6x6", "10x10")
 # Best published heuristic class averages (ant colony, Jovanovic, Tuba & Voss 2019; see
 # benchmarks/caserta/README.md) for the classes without optima in optima.tsv.
 ACO = {"5x6": 22.15, "5x8": 27.73, "6x6": 31.05, "10x10": 113.45}
-PLANNERS = ("rules", "anytime", "lifted", "lifted-anytime", "norules", "fd", "fd-opt", "minmax",
-            "pilot", "beam")
+PLANNERS = ("rules", "anytime", "lifted", "lifted-anytime", "rollout", "rules-beam", "norules",
+            "fd", "fd-opt", "minmax", "pilot", "beam")
 
 
 @dataclass
@@ -82,6 +87,7 @@ class Row:
     build_s: float = 0.0
     first: int | None = None  # gps: the first plan's relocations, before improvement
     nodes: int | None = None
+    lower_bound: float | None = None  # the bound vgp reports with the plan
 
 
 def instances(cls: str, limit: int | None) -> list[Path]:
@@ -141,6 +147,19 @@ def run_lifted(sc: PortScenario, problem: Problem, rules: RuleSet, time_limit: f
                first=res.first_cost, nodes=int(res.search.get("nodes", 0)) or None)
 
 
+def run_wide(sc: PortScenario, problem: Problem, rules: RuleSet, strategy: str, width: int,
+             time_limit: float, nodes: int | None) -> Row:
+    """The plan and bound of ``vgp solve --strategy rollout|beam --anytime --json``."""
+    out = plan(problem, PlanOptions(strategy=strategy, rules=rules, time_limit=time_limit,
+                                    anytime=True, anytime_budget=nodes, rollout_k=width,
+                                    beam_width=width))
+    if not out.solved:
+        return Row(sc.name, "", "", str(out.status), None, out.time_s)
+    steps = [(a.name, tuple(a.args)) for a in out.plan]
+    return Row(sc.name, "", "", "solved", relocations(sc, steps), out.time_s,
+               nodes=out.nodes, lower_bound=out.extra.get("lower_bound"))
+
+
 def run_reference(sc: PortScenario, path: Path, heuristic: Callable[[list[list[int]], int], int]
                   ) -> Row:
     """A hand-written heuristic on the stacks (its time includes reading the file)."""
@@ -169,6 +188,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--lifted-nodes", type=int, default=None, metavar="N",
                     help="lifted-anytime: stop after N expansions (deterministic)")
     ap.add_argument("--beam-width", type=int, default=20, help="of the hand-written beam")
+    ap.add_argument("--wide-limit", type=float, default=1.0,
+                    help="[s] per instance for rollout and rules-beam (default 1)")
+    ap.add_argument("--wide-nodes", type=int, default=None, metavar="N",
+                    help="rollout, rules-beam: stop after N expansions (deterministic)")
+    ap.add_argument("--rollout-k", type=int, default=2, help="rollout's first k (default 2)")
+    ap.add_argument("--rules-width", type=int, default=4,
+                    help="rules-beam's first width (default 4)")
     ap.add_argument("--planners", default=",".join(PLANNERS))
     ap.add_argument("--fd-classes", default="3x3,3x5,4x4")
     ap.add_argument("--quiet", action="store_true", help="only the summary")
@@ -189,6 +215,10 @@ def main(argv: list[str] | None = None) -> int:
         "lifted": lambda sc, pb, _: run_lifted(sc, pb, rules, args.time_limit, False, None),
         "lifted-anytime": lambda sc, pb, _: run_lifted(sc, pb, rules, args.anytime_limit, True,
                                                        args.lifted_nodes),
+        "rollout": lambda sc, pb, _: run_wide(sc, pb, rules, "rollout", args.rollout_k,
+                                              args.wide_limit, args.wide_nodes),
+        "rules-beam": lambda sc, pb, _: run_wide(sc, pb, rules, "beam", args.rules_width,
+                                                 args.wide_limit, args.wide_nodes),
         "norules": lambda sc, pb, _: run_gps(sc, pb, None, args.time_limit, None),
         "fd": lambda sc, pb, _: run_fd(sc, pb, "fd", args.time_limit),
         "fd-opt": lambda sc, pb, _: run_fd(sc, pb, "fd-opt", args.time_limit),
