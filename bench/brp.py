@@ -286,6 +286,32 @@ def summary(rows: list[Row], best: dict[str, int], classes: list[str], planners:
                 line += (f" {mean:7.3f} {opt} {gap} {aco} {first} {statistics.fmean(times):7.3f}"
                          f" {max(times):7.3f} {gr}")
             print(line)
+    bounded = [r for r in rows if r.lower_bound is not None and r.relocations]
+    if bounded:
+        print()
+        print("The bound vgp reports with the plan (--json lower_bound, gap = (cost - lb) / "
+              "cost), against the optimum where known:")
+        print(f"{'class':<6} {'planner':<14} {'plans':>5} {'lb':>7} {'opt':>7} {'lb>opt':>6} "
+              f"{'gap':>7} {'true':>7}")
+    for cls in classes:
+        for p in planners:
+            mine = [r for r in bounded if r.cls == cls and r.planner == p]
+            if not mine:
+                continue
+            lbs = [float(r.lower_bound or 0) for r in mine]
+            gap = statistics.fmean(((r.relocations or 0) - lb) / (r.relocations or 1)
+                                   for r, lb in zip(mine, lbs, strict=True))
+            known = [r for r in mine if r.instance in best]
+            line = f"{cls:<6} {p:<14} {len(mine):>5} {statistics.fmean(lbs):7.2f}"
+            if len(known) == len(mine):
+                over = sum(float(r.lower_bound or 0) > best[r.instance] for r in mine)
+                true = statistics.fmean(((r.relocations or 0) - best[r.instance])
+                                        / (r.relocations or 1) for r in mine)
+                line += (f" {statistics.fmean(best[r.instance] for r in mine):7.2f} {over:>6}"
+                         f" {100 * gap:6.2f}% {100 * true:6.2f}%")
+            else:
+                line += f" {'':>7} {'':>6} {100 * gap:6.2f}%"
+            print(line)
 
 
 if __name__ == "__main__":

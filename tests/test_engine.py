@@ -143,6 +143,24 @@ def test_mixed_pieces_plans_against_brute_force_optimum(seed: int) -> None:
     assert opt <= res.cost <= res.first_cost
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_h_max_never_exceeds_the_optimum(seed: int) -> None:
+    from vgp.gps.heuristics import h_max
+
+    sc = generate(2, 3, 3, 2, seed=seed)
+    gt = ground(task_from_data(ROOT / "domains/mixed_pieces.pddl", sc.problem()))
+    lb = h_max(gt, gt.init)
+    assert 0 < lb <= optimum(gt)
+    assert h_max(gt, gt.goal | gt.init) == 0  # nothing left to do: no cost
+
+
+def test_h_max_of_an_unreachable_goal_is_infinite(tmp_path: Path) -> None:
+    from vgp.gps.heuristics import h_max
+
+    gt = switches(tmp_path, "(broken l1) (broken l2) (broken l3)", "(on l1)")
+    assert h_max(gt, gt.init) == float("inf")
+
+
 def test_same_seed_same_plan() -> None:
     sc = generate(5, 5, 8, 3, seed=11)
     task = task_from_data(ROOT / "domains/mixed_pieces.pddl", sc.problem())

@@ -160,7 +160,7 @@ def _plan_gps(problem: Problem, options: PlanOptions, session: PlanningSession,
         found = _improve(problem, found, rules, policy, options, deadline)
     out = found.outcome
     if out.solved:
-        _bound(problem, found, rules)
+        _bound(problem, found, rules, session, deadline)
     if rules is not None:
         path = session.rules_path(options.rules, problem.domain_path)
         if path is not None:
@@ -171,15 +171,24 @@ def _plan_gps(problem: Problem, options: PlanOptions, session: PlanningSession,
     return out
 
 
-def _bound(problem: Problem, found: _Found, rules: RuleSet | None) -> None:
-    """``lower_bound`` and ``gap`` on a solved outcome, from what is known (the module)."""
+def _bound(problem: Problem, found: _Found, rules: RuleSet | None, session: PlanningSession,
+           deadline: float | None) -> None:
+    """``lower_bound`` and ``gap`` on a solved outcome, from what is known (the module); a
+    lifted plan of a task small enough to ground is grounded for h-max in the time left."""
     bounds = []
     if rules is not None and rules.lower_bound is not None:
         b = lifted.start_bound(problem, rules)
         if b is not None:
             bounds.append(b)
-    if found.grounded is not None:
-        b = h_max(found.grounded, found.grounded.init)
+    gt = found.grounded
+    if gt is None and not bounds and _left(deadline, 1.0) > 0 \
+            and not session.prefer_lifted(problem.task):
+        try:
+            gt = session.ground(problem.task, deadline)
+        except (TimeoutError, PlanningError):
+            gt = None  # no bound in the time left: none reported
+    if gt is not None:
+        b = h_max(gt, gt.init)
         if b < math.inf:
             bounds.append(b)
     set_bound(found.outcome, max(bounds) if bounds else None)
