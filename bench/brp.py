@@ -46,7 +46,7 @@ import csv
 import statistics
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -259,59 +259,61 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def groups(rows: list[Row], classes: list[str], planners: list[str]
+           ) -> Iterator[tuple[str, str, list[Row]]]:
+    """The rows of each class and planner that has any, in the order asked for."""
+    for cls in classes:
+        for p in planners:
+            mine = [r for r in rows if r.cls == cls and r.planner == p]
+            if mine:
+                yield cls, p, mine
+
+
 def summary(rows: list[Row], best: dict[str, int], classes: list[str], planners: list[str]
             ) -> None:
     print()
     print(f"{'class':<6} {'planner':<14} {'solved':>7} {'reloc':>7} {'opt':>7} {'gap':>7} "
           f"{'ACO':>6} {'first':>7} {'mean t':>7} {'max t':>7} {'ground':>7}")
-    for cls in classes:
-        for p in planners:
-            mine = [r for r in rows if r.cls == cls and r.planner == p]
-            if not mine:
-                continue
-            ok = [r for r in mine if r.status == "solved" and r.relocations is not None]
-            line = f"{cls:<6} {p:<14} {len(ok):>3}/{len(mine):<3}"
-            if ok:
-                mean = statistics.fmean(r.relocations or 0 for r in ok)
-                opts = [best[r.instance] for r in ok if r.instance in best]
-                opt = f"{statistics.fmean(opts):7.3f}" if len(opts) == len(ok) else " " * 7
-                gap = (f"{100 * (mean / statistics.fmean(opts) - 1):+6.2f}%"
-                       if len(opts) == len(ok) and statistics.fmean(opts) > 0 else " " * 7)
-                firsts = [r.first for r in ok if r.first is not None]
-                first = f"{statistics.fmean(firsts):7.3f}" if len(firsts) == len(ok) else " " * 7
-                grounds = [r.ground_s for r in ok if r.ground_s is not None]
-                gr = f"{statistics.fmean(grounds):7.3f}" if grounds else " " * 7
-                aco = f"{ACO[cls]:6.2f}" if cls in ACO else " " * 6
-                times = [r.time_s for r in ok]
-                line += (f" {mean:7.3f} {opt} {gap} {aco} {first} {statistics.fmean(times):7.3f}"
-                         f" {max(times):7.3f} {gr}")
-            print(line)
-    bounded = [r for r in rows if r.lower_bound is not None and r.relocations]
+    for cls, p, mine in groups(rows, classes, planners):
+        ok = [r for r in mine if r.status == "solved" and r.relocations is not None]
+        line = f"{cls:<6} {p:<14} {len(ok):>3}/{len(mine):<3}"
+        if ok:
+            mean = statistics.fmean(r.relocations or 0 for r in ok)
+            opts = [best[r.instance] for r in ok if r.instance in best]
+            opt = f"{statistics.fmean(opts):7.3f}" if len(opts) == len(ok) else " " * 7
+            gap = (f"{100 * (mean / statistics.fmean(opts) - 1):+6.2f}%"
+                   if len(opts) == len(ok) and statistics.fmean(opts) > 0 else " " * 7)
+            firsts = [r.first for r in ok if r.first is not None]
+            first = f"{statistics.fmean(firsts):7.3f}" if len(firsts) == len(ok) else " " * 7
+            grounds = [r.ground_s for r in ok if r.ground_s is not None]
+            gr = f"{statistics.fmean(grounds):7.3f}" if grounds else " " * 7
+            aco = f"{ACO[cls]:6.2f}" if cls in ACO else " " * 6
+            times = [r.time_s for r in ok]
+            line += (f" {mean:7.3f} {opt} {gap} {aco} {first} {statistics.fmean(times):7.3f}"
+                     f" {max(times):7.3f} {gr}")
+        print(line)
+    bounded = [r for r in rows if r.lower_bound is not None and r.relocations is not None]
     if bounded:
         print()
         print("The bound vgp reports with the plan (--json lower_bound, gap = (cost - lb) / "
               "cost), against the optimum where known:")
         print(f"{'class':<6} {'planner':<14} {'plans':>5} {'lb':>7} {'opt':>7} {'lb>opt':>6} "
               f"{'gap':>7} {'true':>7}")
-    for cls in classes:
-        for p in planners:
-            mine = [r for r in bounded if r.cls == cls and r.planner == p]
-            if not mine:
-                continue
-            lbs = [float(r.lower_bound or 0) for r in mine]
-            gap = statistics.fmean(((r.relocations or 0) - lb) / (r.relocations or 1)
-                                   for r, lb in zip(mine, lbs, strict=True))
-            known = [r for r in mine if r.instance in best]
-            line = f"{cls:<6} {p:<14} {len(mine):>5} {statistics.fmean(lbs):7.2f}"
-            if len(known) == len(mine):
-                over = sum(float(r.lower_bound or 0) > best[r.instance] for r in mine)
-                true = statistics.fmean(((r.relocations or 0) - best[r.instance])
-                                        / (r.relocations or 1) for r in mine)
-                line += (f" {statistics.fmean(best[r.instance] for r in mine):7.2f} {over:>6}"
-                         f" {100 * gap:6.2f}% {100 * true:6.2f}%")
-            else:
-                line += f" {'':>7} {'':>6} {100 * gap:6.2f}%"
-            print(line)
+    for cls, p, mine in groups(bounded, classes, planners):
+        lbs = [float(r.lower_bound or 0) for r in mine]
+        gap = statistics.fmean(((r.relocations or 0) - lb) / (r.relocations or 1)
+                               for r, lb in zip(mine, lbs, strict=True))
+        known = [r for r in mine if r.instance in best]
+        line = f"{cls:<6} {p:<14} {len(mine):>5} {statistics.fmean(lbs):7.2f}"
+        if len(known) == len(mine):
+            over = sum(float(r.lower_bound or 0) > best[r.instance] for r in mine)
+            true = statistics.fmean(((r.relocations or 0) - best[r.instance])
+                                    / (r.relocations or 1) for r in mine)
+            line += (f" {statistics.fmean(best[r.instance] for r in mine):7.2f} {over:>6}"
+                     f" {100 * gap:6.2f}% {100 * true:6.2f}%")
+        else:
+            line += f" {'':>7} {'':>6} {100 * gap:6.2f}%"
+        print(line)
 
 
 if __name__ == "__main__":
