@@ -34,6 +34,9 @@ from vgp.rules.lifted.formulas import OutOfTime
 
 Step = tuple[Operator, Env]
 Key = tuple[str, tuple[str, ...]]
+# A rollout checks the bound every this many steps: an estimate costs about as much as a
+# step of the descent (a 5x6 bay: 12 ms against 8), a hopeless rollout runs dozens of steps.
+BOUND_EVERY = 2
 
 
 @dataclass
@@ -97,9 +100,10 @@ class _Search:
     def state_key(self) -> frozenset[Atom]:
         return frozenset(a for a in self.lp.state.atoms if a[0] not in self.statics)
 
-    def rollout(self) -> tuple[int, list[Step]] | None:
+    def rollout(self, cap: float = math.inf) -> tuple[int, list[Step]] | None:
         """The descent's completion from here (cost, steps), the planner left where it was;
-        None at a dead end or the step limit."""
+        None at a dead end, the step limit, or (every ``BOUND_EVERY`` steps, with a bound)
+        where its cost so far plus the bound reaches ``cap``: it cannot be cheaper."""
         self.stats.rollouts += 1
         undos: list[Undo] = []
         steps: list[Step] = []
@@ -112,6 +116,10 @@ class _Search:
                 undos.append(self.lp.apply(*kids[0]))
                 steps.append(kids[0])
                 cost += self.cost(kids[0])
+                if cap < math.inf and len(steps) % BOUND_EVERY == 0 \
+                        and cost + self.estimate() >= cap:
+                    self.stats.cut_by_bound += 1
+                    return None
             return cost, steps
         finally:
             for rec in reversed(undos):
@@ -158,7 +166,7 @@ def pilot(lp: LiftedPlanner, k: int, deadline: float | None, max_nodes: int | No
                         if len(kids) > 1 and g + c + s.estimate() >= cap:
                             stats.cut_by_bound += 1
                             continue
-                        done = s.rollout()
+                        done = s.rollout(cap - g - c)
                     finally:
                         lp.undo(rec)
                     if done is None:
