@@ -44,6 +44,8 @@ def wide(problem: Problem, rules: RuleSet | None, strategy: str, width: int,
     res = plan_lifted_wide(problem.task, rules, strategy, width, time_limit, budget, anytime)
     out = _outcome(res, rules, strategy)
     out.extra["search"] = res.search
+    if res.start_bound is not None and out.solved:
+        out.extra["lower_bound"] = res.start_bound
     return out
 
 

@@ -176,7 +176,9 @@ def _bound(problem: Problem, found: _Found, rules: RuleSet | None, session: Plan
     """``lower_bound`` and ``gap`` on a solved outcome, from what is known (the module); a
     lifted plan of a task small enough to ground is grounded for h-max in the time left."""
     bounds = []
-    if rules is not None and rules.lower_bound is not None:
+    if "lower_bound" in found.outcome.extra:  # the search had it: the rules' on the start
+        bounds.append(found.outcome.extra["lower_bound"])
+    elif rules is not None and rules.lower_bound is not None:
         b = lifted.start_bound(problem, rules)
         if b is not None:
             bounds.append(b)

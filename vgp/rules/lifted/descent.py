@@ -75,6 +75,7 @@ class LiftedResult:
     firings: dict[str, int] = field(default_factory=dict)
     first_cost: int | None = None  # anytime runs: the first plan's cost
     search: dict[str, int | bool] = field(default_factory=dict)  # anytime runs: its figures
+    start_bound: float | None = None  # the rule file's lower bound on the start state, if known
 
 
 @dataclass

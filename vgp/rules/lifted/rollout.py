@@ -293,8 +293,10 @@ def plan_lifted_wide(task: Task, rules: RuleSet | None, strategy: str, width: in
     best: int | None = None
     with gc_paused():
         lp = LiftedPlanner(task, rules)
-        lp.deadline = deadline
         try:
+            # the bound on the start state (before the clock: it is reported with the plan)
+            start_bound = None if lp.lower_bound is None else lp.estimate(lp.lower_bound)
+            lp.deadline = deadline
             w = width
             while True:
                 steps, cost, _ = search(lp, w, deadline, max_nodes, stats, best)
@@ -306,7 +308,8 @@ def plan_lifted_wide(task: Task, rules: RuleSet | None, strategy: str, width: in
         finally:
             lp.close()
     res = LiftedResult("timeout", [], None, 0.0, decisions=dict(lp.counts),
-                       firings=dict(lp.firings), search=stats.as_dict())
+                       firings=dict(lp.firings), search=stats.as_dict(),
+                       start_bound=start_bound)
     if best is None:
         res.message = ("no plan within the limit" if not stats.complete
                        else "no plan among the rules' choices")
