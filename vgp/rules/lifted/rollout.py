@@ -155,6 +155,9 @@ def pilot(lp: LiftedPlanner, k: int, deadline: float | None, max_nodes: int | No
                 break
             known = _key(tail[0]) if tail else None
             choice: tuple[float, Step, list[Step]] | None = None
+            if len(kids) == 1 and _key(kids[0]) != known:  # no choice: nothing to compare
+                choice = (math.inf, kids[0], [])
+                kids = []
             for kid in kids:
                 c = s.cost(kid)
                 if _key(kid) == known:  # the incumbent's own next step: its tail is known
@@ -163,7 +166,7 @@ def pilot(lp: LiftedPlanner, k: int, deadline: float | None, max_nodes: int | No
                 else:
                     rec = lp.apply(*kid)
                     try:
-                        if len(kids) > 1 and g + c + s.estimate() >= cap:
+                        if g + c + s.estimate() >= cap:
                             stats.cut_by_bound += 1
                             continue
                         done = s.rollout(cap - g - c)
@@ -174,8 +177,8 @@ def pilot(lp: LiftedPlanner, k: int, deadline: float | None, max_nodes: int | No
                     value, rest = g + c + done[0], done[1]
                 if choice is None or value < choice[0]:
                     choice = (value, kid, rest)
-            if choice is None:
-                break
+            if choice is None:  # every completion cut by the bound: the rules' choice
+                choice = (math.inf, kids[0], [])
             value, kid, tail = choice
             undos.append(lp.apply(*kid))
             prefix.append(kid)
