@@ -133,6 +133,8 @@ def test_ground_plans_carry_h_max() -> None:
     prob = load([str(ROOT / "problems" / "mixed_pieces" / "tiny.yaml")], None)
     out = plan(prob, PlanOptions(strategy="dfs", time_limit=None))
     assert out.solved and 0 < out.extra["lower_bound"] <= out.cost
+    quiet = plan(prob, PlanOptions(strategy="dfs", time_limit=None, bound=False))
+    assert quiet.plan == out.plan and "lower_bound" not in quiet.extra  # the replanner's
 
 
 def test_they_need_rules_and_the_gps_planner() -> None:

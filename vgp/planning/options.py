@@ -37,7 +37,9 @@ class PlanOptions:
     the plan, by ``validator`` (``"vgp"``: the task-level replay; ``"up"``:
     unified-planning's validator where its estimate fits in the time left). ``rollout_k``:
     the children a pilot step completes; ``beam_width``: the states a beam keeps per depth
-    (both widened by an anytime run)."""
+    (both widened by an anytime run). ``bound``: report ``lower_bound`` and ``gap`` where a
+    bound is known (h-max costs a few milliseconds on an 8x8 board: the replanner, which
+    decides in tens, does not ask)."""
 
     planner: str = "gps"
     strategy: str | None = None
@@ -51,6 +53,7 @@ class PlanOptions:
     validator: str = "vgp"
     rollout_k: int = 3
     beam_width: int = 10
+    bound: bool = True
     # Told each better cost an anytime run finds on the ground engine (progress lines).
     on_better: Callable[[float], None] | None = field(default=None, compare=False, repr=False)
 

@@ -113,7 +113,7 @@ def plan(problem: Problem, options: PlanOptions | None = None,
                                      ) from None
     if options.validate:
         _validate(problem, out, deadline, validator)
-    if out.solved and options.planner == "fd-opt":
+    if out.solved and options.planner == "fd-opt" and options.bound:
         set_bound(out, out.cost)  # A* with an admissible heuristic: the cost is optimal
     elif out.solved and "lower_bound" in out.extra:
         set_bound(out, out.extra["lower_bound"])  # the gap to the validator's cost
@@ -159,7 +159,7 @@ def _plan_gps(problem: Problem, options: PlanOptions, session: PlanningSession,
     if options.improving and found.outcome.solved and strategy not in WIDE:
         found = _improve(problem, found, rules, policy, options, deadline)
     out = found.outcome
-    if out.solved:
+    if out.solved and options.bound:
         _bound(problem, found, rules, session, deadline)
     if rules is not None:
         path = session.rules_path(options.rules, problem.domain_path)

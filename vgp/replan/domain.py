@@ -80,7 +80,7 @@ def plan_data(domain_path: Path, data: ProblemData, time_limit: float | None,
 
     start = time.monotonic()
     options = PlanOptions(time_limit=time_limit, anytime=anytime, anytime_budget=budget,
-                          validate=False)
+                          validate=False, bound=False)  # a decision's milliseconds
     out = plan(Problem.from_data(domain_path, data), options, _session())
     wall = time.monotonic() - start
     choices = effort.decisions(out.extra.get("decisions"), out.nodes)
@@ -101,7 +101,7 @@ def prepare_planning(domain_path: Path, data: ProblemData, time_limit: float | N
     # One plan from the start, its outcome dropped: besides loading and grounding, the
     # rules' generated join code is compiled on first use, inside the first search.
     plan(Problem.from_data(domain_path, data),
-         PlanOptions(time_limit=time_limit, validate=False), _session())
+         PlanOptions(time_limit=time_limit, validate=False, bound=False), _session())
 
 
 # ---- the adapter interface ---------------------------------------------------------------------
