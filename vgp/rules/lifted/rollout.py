@@ -30,7 +30,7 @@ from vgp.rules import ast
 from vgp.rules.ast import RuleSet
 from vgp.rules.evaluate import Env
 from vgp.rules.lifted.descent import LiftedPlanner, LiftedResult, Undo
-from vgp.rules.lifted.formulas import OutOfTime
+from vgp.rules.lifted.state import OutOfTime
 
 Step = tuple[Operator, Env]
 Key = tuple[str, tuple[str, ...]]
@@ -129,10 +129,12 @@ class _Search:
 def pilot(lp: LiftedPlanner, k: int, deadline: float | None, max_nodes: int | None = None,
           stats: RolloutStats | None = None, best: int | None = None
           ) -> tuple[list[Step], int | None, RolloutStats]:
-    """The pilot method's plan from the planner's state (left there): see the module.
-    ``best``: the cost of a plan found otherwise; children whose cost plus the lower bound
-    reach the best plan's are not completed (they cannot be cheaper if the bound never
-    overestimates). The plan is None-costed where no rollout completed."""
+    """The pilot method's plan from the planner's state (left there): see the module. A
+    child whose cost plus the lower bound reaches the best child's value so far is not
+    completed, nor a rollout past that value (the choice is the same if the bound never
+    overestimates). ``best`` (another run's cost) is not used: the pilot follows its best
+    child also where none beats the best plan. The cost is None where no rollout
+    completed."""
     stats = stats or RolloutStats()
     s = _Search(lp, deadline, max_nodes, stats)
     stats.runs, stats.width, stats.complete, stats.saturated = stats.runs + 1, k, False, False
@@ -148,7 +150,6 @@ def pilot(lp: LiftedPlanner, k: int, deadline: float | None, max_nodes: int | No
             return [], None, stats
         total, plan = first
         tail = list(plan)
-        cap: float = total if best is None else min(total, best)
         while not lp.goals_hold() and len(prefix) < s.max_depth:
             kids = s.children(k, True)
             if not kids:
@@ -166,7 +167,11 @@ def pilot(lp: LiftedPlanner, k: int, deadline: float | None, max_nodes: int | No
                 else:
                     rec = lp.apply(*kid)
                     try:
-                        if g + c + s.estimate() >= cap:
+                        # only a child that could beat the best one of this step is rolled
+                        # out: a bound from the best plan would cut the children that steer
+                        # the pilot where none beats it yet
+                        cap = math.inf if choice is None else choice[0]
+                        if cap < math.inf and g + c + s.estimate() >= cap:
                             stats.cut_by_bound += 1
                             continue
                         done = s.rollout(cap - g - c)
@@ -185,7 +190,6 @@ def pilot(lp: LiftedPlanner, k: int, deadline: float | None, max_nodes: int | No
             g += s.cost(kid)
             if value < total:
                 total, plan = value, prefix + tail
-                cap = min(cap, total)
         stats.complete = True
     except (_Stop, OutOfTime):
         pass
@@ -295,7 +299,11 @@ def plan_lifted_wide(task: Task, rules: RuleSet | None, strategy: str, width: in
     best_steps: list[Step] = []
     best: int | None = None
     with gc_paused():
-        lp = LiftedPlanner(task, rules)
+        try:
+            lp = LiftedPlanner(task, rules, deadline)
+        except OutOfTime:  # the set-up took the time (a large board)
+            return LiftedResult("timeout", [], None, time.monotonic() - start,
+                                message="gave up at the time limit (while setting up)")
         try:
             # the bound on the start state (before the clock: it is reported with the plan)
             start_bound = None if lp.lower_bound is None else lp.estimate(lp.lower_bound)
