@@ -15,6 +15,11 @@ Each instance (benchmarks/caserta, read as vgp import-brp does) is planned by:
   (``vgp.rules.lifted.search``: limited discrepancy, cut by the rule file's lower bound),
   ``--anytime-limit`` seconds in all (``--lifted-nodes N``: N expansions instead, so that
   the result does not depend on the machine);
+- ``rollout`` / ``rules-beam``: ``vgp solve --strategy rollout|beam --anytime`` (the pilot
+  method / beam search over the rules' choices, vgp.rules.lifted.rollout, widened until the
+  time is up), ``--wide-limit`` seconds per instance (``--wide-nodes N``: N expansions
+  instead); their ``lb`` is the bound ``--json`` reports (the rule file's lower bound on the
+  start state), checked against the optimum where it is known;
 - ``norules``: the gps engine without rules (its default gbfs);
 - ``fd`` / ``fd-opt``: Fast Downward lama-first / A* + LM-cut through unified-planning, on the
   ``--fd-classes`` only;
@@ -41,7 +46,7 @@ import csv
 import statistics
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -68,8 +73,8 @@ CLASSES = ("3x3", "3x5", "4x4", "4x6", "5x4", "5x6", "5x8", "6x6", "10x10")
 # Best published heuristic class averages (ant colony, Jovanovic, Tuba & Voss 2019; see
 # benchmarks/caserta/README.md) for the classes without optima in optima.tsv.
 ACO = {"5x6": 22.15, "5x8": 27.73, "6x6": 31.05, "10x10": 113.45}
-PLANNERS = ("rules", "anytime", "lifted", "lifted-anytime", "norules", "fd", "fd-opt", "minmax",
-            "pilot", "beam")
+PLANNERS = ("rules", "anytime", "lifted", "lifted-anytime", "rollout", "rules-beam", "norules",
+            "fd", "fd-opt", "minmax", "pilot", "beam")
 
 
 @dataclass
@@ -84,6 +89,7 @@ class Row:
     build_s: float = 0.0
     first: int | None = None  # gps: the first plan's relocations, before improvement
     nodes: int | None = None
+    lower_bound: float | None = None  # the bound vgp reports with the plan
 
 
 def instances(cls: str, limit: int | None) -> list[Path]:
@@ -143,6 +149,19 @@ def run_lifted(sc: PortScenario, problem: Problem, rules: RuleSet, time_limit: f
                first=res.first_cost, nodes=int(res.search.get("nodes", 0)) or None)
 
 
+def run_wide(sc: PortScenario, problem: Problem, rules: RuleSet, strategy: str, width: int,
+             time_limit: float, nodes: int | None) -> Row:
+    """The plan and bound of ``vgp solve --strategy rollout|beam --anytime --json``."""
+    out = plan(problem, PlanOptions(strategy=strategy, rules=rules, time_limit=time_limit,
+                                    anytime=True, anytime_budget=nodes, rollout_k=width,
+                                    beam_width=width))
+    if not out.solved:
+        return Row(sc.name, "", "", str(out.status), None, out.time_s)
+    steps = [(a.name, tuple(a.args)) for a in out.plan]
+    return Row(sc.name, "", "", "solved", relocations(sc, steps), out.time_s,
+               nodes=out.nodes, lower_bound=out.extra.get("lower_bound"))
+
+
 def run_reference(sc: PortScenario, path: Path, heuristic: Callable[[list[list[int]], int], int]
                   ) -> Row:
     """A hand-written heuristic on the stacks (its time includes reading the file)."""
@@ -171,6 +190,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--lifted-nodes", type=int, default=None, metavar="N",
                     help="lifted-anytime: stop after N expansions (deterministic)")
     ap.add_argument("--beam-width", type=int, default=20, help="of the hand-written beam")
+    ap.add_argument("--wide-limit", type=float, default=1.0,
+                    help="[s] per instance for rollout and rules-beam (default 1)")
+    ap.add_argument("--wide-nodes", type=int, default=None, metavar="N",
+                    help="rollout, rules-beam: stop after N expansions (deterministic)")
+    ap.add_argument("--rollout-k", type=int, default=2, help="rollout's first k (default 2)")
+    ap.add_argument("--rules-width", type=int, default=4,
+                    help="rules-beam's first width (default 4)")
     ap.add_argument("--planners", default=",".join(PLANNERS))
     ap.add_argument("--fd-classes", default="3x3,3x5,4x4")
     ap.add_argument("--quiet", action="store_true", help="only the summary, no progress bar")
@@ -194,6 +220,10 @@ def main(argv: list[str] | None = None) -> int:
         "lifted": lambda sc, pb, _: run_lifted(sc, pb, rules, args.time_limit, False, None),
         "lifted-anytime": lambda sc, pb, _: run_lifted(sc, pb, rules, args.anytime_limit, True,
                                                        args.lifted_nodes),
+        "rollout": lambda sc, pb, _: run_wide(sc, pb, rules, "rollout", args.rollout_k,
+                                              args.wide_limit, args.wide_nodes),
+        "rules-beam": lambda sc, pb, _: run_wide(sc, pb, rules, "beam", args.rules_width,
+                                                 args.wide_limit, args.wide_nodes),
         "norules": lambda sc, pb, _: run_gps(sc, pb, None, args.time_limit, None),
         "fd": lambda sc, pb, _: run_fd(sc, pb, "fd", args.time_limit),
         "fd-opt": lambda sc, pb, _: run_fd(sc, pb, "fd-opt", args.time_limit),
@@ -243,33 +273,61 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def groups(rows: list[Row], classes: list[str], planners: list[str]
+           ) -> Iterator[tuple[str, str, list[Row]]]:
+    """The rows of each class and planner that has any, in the order asked for."""
+    for cls in classes:
+        for p in planners:
+            mine = [r for r in rows if r.cls == cls and r.planner == p]
+            if mine:
+                yield cls, p, mine
+
+
 def summary(rows: list[Row], best: dict[str, int], classes: list[str], planners: list[str]
             ) -> None:
     print()
     print(f"{'class':<6} {'planner':<14} {'solved':>7} {'reloc':>7} {'opt':>7} {'gap':>7} "
           f"{'ACO':>6} {'first':>7} {'mean t':>7} {'max t':>7} {'ground':>7}")
-    for cls in classes:
-        for p in planners:
-            mine = [r for r in rows if r.cls == cls and r.planner == p]
-            if not mine:
-                continue
-            ok = [r for r in mine if r.status == "solved" and r.relocations is not None]
-            line = f"{cls:<6} {p:<14} {len(ok):>3}/{len(mine):<3}"
-            if ok:
-                mean = statistics.fmean(r.relocations or 0 for r in ok)
-                opts = [best[r.instance] for r in ok if r.instance in best]
-                opt = f"{statistics.fmean(opts):7.3f}" if len(opts) == len(ok) else " " * 7
-                gap = (f"{100 * (mean / statistics.fmean(opts) - 1):+6.2f}%"
-                       if len(opts) == len(ok) and statistics.fmean(opts) > 0 else " " * 7)
-                firsts = [r.first for r in ok if r.first is not None]
-                first = f"{statistics.fmean(firsts):7.3f}" if len(firsts) == len(ok) else " " * 7
-                grounds = [r.ground_s for r in ok if r.ground_s is not None]
-                gr = f"{statistics.fmean(grounds):7.3f}" if grounds else " " * 7
-                aco = f"{ACO[cls]:6.2f}" if cls in ACO else " " * 6
-                times = [r.time_s for r in ok]
-                line += (f" {mean:7.3f} {opt} {gap} {aco} {first} {statistics.fmean(times):7.3f}"
-                         f" {max(times):7.3f} {gr}")
-            print(line)
+    for cls, p, mine in groups(rows, classes, planners):
+        ok = [r for r in mine if r.status == "solved" and r.relocations is not None]
+        line = f"{cls:<6} {p:<14} {len(ok):>3}/{len(mine):<3}"
+        if ok:
+            mean = statistics.fmean(r.relocations or 0 for r in ok)
+            opts = [best[r.instance] for r in ok if r.instance in best]
+            opt = f"{statistics.fmean(opts):7.3f}" if len(opts) == len(ok) else " " * 7
+            gap = (f"{100 * (mean / statistics.fmean(opts) - 1):+6.2f}%"
+                   if len(opts) == len(ok) and statistics.fmean(opts) > 0 else " " * 7)
+            firsts = [r.first for r in ok if r.first is not None]
+            first = f"{statistics.fmean(firsts):7.3f}" if len(firsts) == len(ok) else " " * 7
+            grounds = [r.ground_s for r in ok if r.ground_s is not None]
+            gr = f"{statistics.fmean(grounds):7.3f}" if grounds else " " * 7
+            aco = f"{ACO[cls]:6.2f}" if cls in ACO else " " * 6
+            times = [r.time_s for r in ok]
+            line += (f" {mean:7.3f} {opt} {gap} {aco} {first} {statistics.fmean(times):7.3f}"
+                     f" {max(times):7.3f} {gr}")
+        print(line)
+    bounded = [r for r in rows if r.lower_bound is not None and r.relocations is not None]
+    if bounded:
+        print()
+        print("The bound vgp reports with the plan (--json lower_bound, gap = (cost - lb) / "
+              "cost), against the optimum where known:")
+        print(f"{'class':<6} {'planner':<14} {'plans':>5} {'lb':>7} {'opt':>7} {'lb>opt':>6} "
+              f"{'gap':>7} {'true':>7}")
+    for cls, p, mine in groups(bounded, classes, planners):
+        lbs = [float(r.lower_bound or 0) for r in mine]
+        gap = statistics.fmean(((r.relocations or 0) - lb) / (r.relocations or 1)
+                               for r, lb in zip(mine, lbs, strict=True))
+        known = [r for r in mine if r.instance in best]
+        line = f"{cls:<6} {p:<14} {len(mine):>5} {statistics.fmean(lbs):7.2f}"
+        if len(known) == len(mine):
+            over = sum(float(r.lower_bound or 0) > best[r.instance] for r in mine)
+            true = statistics.fmean(((r.relocations or 0) - best[r.instance])
+                                    / (r.relocations or 1) for r in mine)
+            line += (f" {statistics.fmean(best[r.instance] for r in mine):7.2f} {over:>6}"
+                     f" {100 * gap:6.2f}% {100 * true:6.2f}%")
+        else:
+            line += f" {'':>7} {'':>6} {100 * gap:6.2f}%"
+        print(line)
 
 
 if __name__ == "__main__":
