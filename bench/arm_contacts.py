@@ -6,11 +6,12 @@ every 2 ms physics step:
 * ``boards``: random pick-and-places (move-arm, pick, move-arm, place into an empty cell) on
   8x8 boards of 5 cm cells with 40 blocks (``vgp.model.mixed_pieces.generate``); the
   real-time factor without rendering is measured here (execution only);
-* ``ports``: ports from ``vgp generate port`` that pass the reachability check, planned by gps;
 * ``caserta``: Caserta bays (benchmarks/caserta, ``vgp import-brp``'s reading: one bay,
   max height T + 2) up to 6 tiers x 6 stacks, planned by gps;
-* ``sweep``: the generator over seeds and sizes: scenarios refused (with the reason) or passed
-  by the reachability check; the passed ones that are planned and executed count IKErrors.
+* ``sweep``: the generator over seeds and sizes: every scenario is refused by the reach check
+  (with the reason) or planned by gps and executed; a table by size counts refusals,
+  executions, IKErrors, goals, deep contacts, simulated and wall seconds. Its executed
+  scenarios are the ``ports`` part.
 
 A pick-and-place is one container transfer (a port step) or the four steps of a board move.
 Counted per pick-and-place: unintended contacts (arm or carried body with anything but the
@@ -20,6 +21,7 @@ reached, read back from the simulator.
 
     nice -n 5 .venv/bin/python bench/arm_contacts.py            # the issue's figures, ~20 min
     .venv/bin/python bench/arm_contacts.py --quick              # a smoke run, ~2 min
+    nice -n 5 .venv/bin/python bench/arm_contacts.py --sweep-only   # the sweep alone
 """
 
 from __future__ import annotations
@@ -194,15 +196,35 @@ SWEEP_SIZES = [(d, w, h, c) for d in (1, 2, 3) for w in (3, 4, 6, 8) for h in (2
                for c in (0.05, 0.08, 0.1)]
 
 
-def sweep(n: int, seed0: int) -> tuple[Counter[str], list[PortScenario], int]:
-    """Generator calls over seeds and sizes until ``n`` scenarios were generated: verdicts
-    (reason kinds), the passed scenarios, and how many calls the generator's own argument
-    checks refused (random counts that do not add up; drawn again)."""
-    verdicts: Counter[str] = Counter()
-    passed: list[PortScenario] = []
+Size4 = tuple[int, int, int, float]
+
+
+@dataclass
+class Drawn:
+    """One generator call of the sweep: its size, the scenario, what the reach check says."""
+
+    size: Size4
+    scenario: PortScenario
+    problems: list[str]
+
+    @property
+    def refusal(self) -> str:
+        """The generator's reason in kind ('' when it passed): what was out of reach."""
+        if not self.problems:
+            return ""
+        kinds = sorted({"ship slot" if p.startswith("ship") else "port cell"
+                        for p in self.problems})
+        return " and ".join(kinds) + " out of reach"
+
+
+def sweep(n: int, seed0: int) -> tuple[list[Drawn], int]:
+    """Generator calls over seeds and sizes until ``n`` scenarios were generated, each with
+    its reach check, and how many calls the generator's own argument checks refused (random
+    counts that do not add up; drawn again)."""
+    drawn: list[Drawn] = []
     rng = random.Random(seed0)
     bad_args, k = 0, 0
-    while sum(verdicts.values()) < n and k < 5 * n:
+    while len(drawn) < n and k < 5 * n:
         d, w, h, c = rng.choice(SWEEP_SIZES)
         in_port = rng.randint(2, min(d * w * h - 1, 3 * d * w))
         k += 1
@@ -214,16 +236,86 @@ def sweep(n: int, seed0: int) -> tuple[Counter[str], list[PortScenario], int]:
         except VgpError:
             bad_args += 1
             continue
-        problems = port_reach_problems(sc)
-        if not problems:
-            verdicts["passed"] += 1
-            passed.append(sc)
+        drawn.append(Drawn((d, w, h, c), sc, port_reach_problems(sc)))
+    return drawn, bad_args
+
+
+@dataclass
+class SweepRow:
+    """The sweep's figures for one group of sizes (or all)."""
+
+    generated: int = 0
+    refused: Counter[str] = field(default_factory=Counter)
+    executed: int = 0
+    ik_errors: int = 0
+    not_run: int = 0  # no plan within the limit, or refused at execution
+    tally: Tally = field(default_factory=Tally)
+
+    def line(self, label: str) -> str:
+        t = self.tally
+        refused = sum(self.refused.values())
+        return (f"{label:<16} {self.generated:5d} {refused:7d} {self.executed:8d} "
+                f"{self.ik_errors:7d} {t.goals:5d} {self.not_run:7d} {t.pick_places:6d} "
+                f"{t.deep:8d} {t.displaced:9d} {t.failed_steps:6d} {t.sim_s:8.0f} "
+                f"{t.wall_s:7.0f}")
+
+
+SWEEP_HEAD = (f"{'sizes':<16} {'gen':>5} {'refused':>7} {'executed':>8} {'IKError':>7} "
+              f"{'goal':>5} {'not run':>7} {'p&p':>6} {'> 1 mm':>8} {'displaced':>9} "
+              f"{'failed':>6} {'sim s':>8} {'wall s':>7}")
+
+
+def execute_sweep(drawn: Sequence[Drawn], time_limit: float) -> SweepRow:
+    """Plan (gps) and execute every scenario the reach check passed; print the table by
+    depth x width and cell size, every refusal's reason and everything that went wrong."""
+    rows: dict[str, SweepRow] = {}
+    total = SweepRow()
+    notes: list[str] = []
+    for k, dr in enumerate(drawn):
+        d, w, h, c = dr.size
+        label = f"{d}x{w}, {100 * c:.0f} cm"
+        row = rows.setdefault(label, SweepRow())
+        for r in (row, total):
+            r.generated += 1
+        what = f"{dr.scenario.name} ({d}x{w}x{h}, {100 * c:.0f} cm cells)"
+        if dr.refusal:
+            for r in (row, total):
+                r.refused[dr.refusal] += 1
+            notes.append(f"refused {what}: {dr.problems[0]}"
+                         + (f" (+{len(dr.problems) - 1} more)" if len(dr.problems) > 1 else ""))
             continue
-        kinds = sorted({"ship slot" if p.startswith("ship") else "port cell" for p in problems})
-        verdicts["refused: " + " and ".join(kinds) + " out of reach"] += 1
-        if verdicts["refused: " + " and ".join(kinds) + " out of reach"] == 1:
-            print(f"    e.g. {sc.name} ({d}x{w}x{h}, {c} m cells): {problems[0]}")
-    return verdicts, passed, bad_args
+        one = Tally()
+        why = run_port(dr.scenario, one, time_limit)
+        for r in (row, total):
+            r.executed += not why
+            r.ik_errors += why.startswith("IKError")
+            r.not_run += bool(why) and not why.startswith("IKError")
+            _merge(r.tally, one)
+        if why:
+            notes.append(f"{what}: {why[:200]}")
+        elif one.goals != one.runs or one.deep or one.displaced or one.failed_steps:
+            notes.append(f"{what}: goal {'reached' if one.goals else 'NOT reached'}; "
+                         + "; ".join(one.notes[:3]))
+        print(f"    [{k + 1}/{len(drawn)}] {what}: "
+              + (why[:120] if why else f"{one.pick_places} p&p, goal {bool(one.goals)}, "
+                 f"sim {one.sim_s:.0f} s, wall {one.wall_s:.0f} s"), flush=True)
+    print(SWEEP_HEAD)
+    for label in sorted(rows):
+        print(rows[label].line(label))
+    print(total.line("total"))
+    for reason, n in total.refused.most_common():
+        print(f"    refused {n:4d}: {reason}")
+    for note in notes:
+        print(f"    {note}")
+    return total
+
+
+def _merge(into: Tally, t: Tally) -> None:
+    for f in ("runs", "goals", "pick_places", "contacts", "deep", "displaced", "unsafe",
+              "failed_steps", "sim_s", "wall_s"):
+        setattr(into, f, getattr(into, f) + getattr(t, f))
+    into.deepest_mm = max(into.deepest_mm, t.deepest_mm)
+    into.notes += t.notes
 
 
 def caserta_files(classes: Sequence[str], per_class: int) -> list[Path]:
@@ -251,50 +343,49 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=0, help="default: 0")
     ap.add_argument("--time-limit", type=float, default=180.0,
                     help="gps's limit per scenario [s] (default: 180)")
-    ap.add_argument("--sweep-only", type=int, metavar="N", default=0,
-                    help="only the generator sweep, over N scenarios (default: 0, off)")
+    ap.add_argument("--sweep", type=int, metavar="N", default=None,
+                    help="generator calls of the sweep, each executed when it passes the reach "
+                         "check (default: 240, 12 with --quick)")
+    ap.add_argument("--sweep-only", action="store_true",
+                    help="only the generator sweep (default: off)")
     args = ap.parse_args(argv)
     q = args.quick
     boards, per_board = (1, 10) if q else (7, 100)
     classes = ["3x3", "4x4"] if q else ["3x3", "4x4", "5x4", "6x6"]
     per_class = 1 if q else 2
-    sweep_n, ports_n = (30, 1) if q else (240, 8)
+    sweep_n = args.sweep if args.sweep is not None else (12 if q else 240)
     t_all = time.perf_counter()
 
-    sweep_n = args.sweep_only or sweep_n
     print(f"sweep: {sweep_n} scenarios from vgp generate port's generator over "
-          f"{len(SWEEP_SIZES)} sizes (depth 1-3, width 3-8, max height 2-5, cells 5/8/10 cm), "
-          "each checked for reach")
-    verdicts, passed, bad_args = sweep(sweep_n, args.seed)
-    for v, n in verdicts.most_common():
-        print(f"    {n:4d} {v}")
+          f"{len(SWEEP_SIZES)} sizes (depth 1-3, width 3-8, max height 2-5, cells 5/8/10 cm); "
+          "each refused by the reach check (with the reason) or planned by gps (limit "
+          f"{args.time_limit:.0f} s) and executed")
+    drawn, bad_args = sweep(sweep_n, args.seed)
     print(f"    ({bad_args} calls refused by the generator's argument checks, drawn again)")
+    swept = execute_sweep(drawn, args.time_limit)
+    print(f"sweep: {swept.generated} generated, {sum(swept.refused.values())} refused with "
+          f"the reason, {swept.executed} executed, IKError in {swept.ik_errors}, "
+          f"{swept.not_run} not run, goal reached in {swept.tally.goals}; wall "
+          f"{time.perf_counter() - t_all:.0f} s")
     if args.sweep_only:
         return
 
-    tallies = {"boards": Tally(), "ports": Tally(), "caserta": Tally()}
+    tallies = {"boards": Tally(), "ports": swept.tally, "caserta": Tally()}
     for k in range(boards):
         run_board(args.seed + k, per_board, tallies["boards"])
-    ik_errors = 0
-    for sc in passed[:ports_n]:
-        why = run_port(sc, tallies["ports"], args.time_limit)
-        if why:
-            ik_errors += why.startswith("IKError")
-            tallies["ports"].notes.append(f"{sc.name}: {why[:160]}")
     for f in caserta_files(classes, per_class):
         sc = read_caserta(f)
         why = run_port(sc, tallies["caserta"], args.time_limit)
         if why:
             tallies["caserta"].notes.append(f"{f.name}: {why[:160]}")
-    print(f"executed (arm collidable, contacts watched every 2 ms step); generated ports "
-          f"executed {len(passed[:ports_n])} of {len(passed)} passed, IKError in {ik_errors}")
+    print("executed (arm collidable, contacts watched every physics step); ports: the "
+          "sweep's executed scenarios")
     total = Tally()
     for name, t in tallies.items():
         report(name, t)
-        for f in ("runs", "goals", "pick_places", "contacts", "deep", "displaced", "unsafe",
-                  "failed_steps"):
-            setattr(total, f, getattr(total, f) + getattr(t, f))
-        total.deepest_mm = max(total.deepest_mm, t.deepest_mm)
+        _merge(total, t)
+    total.notes.clear()  # each printed with its part
+    total.sim_s = total.wall_s = 0.0  # the RTF is the boards' (execution only)
     report("total", total)
     print(f"RTF: boards' execution only, 8x8 with 40 blocks, no rendering (target >= 20x); "
           f"wall {time.perf_counter() - t_all:.0f} s in all")
