@@ -76,6 +76,7 @@ class Tally:
     failed_steps: int = 0
     sim_s: float = 0.0
     wall_s: float = 0.0
+    cpu_s: float = 0.0  # this process's CPU time (boards only): the RTF a shared machine keeps
     notes: list[str] = field(default_factory=list)
 
     def add_step(self, res: StepResult, displaced: list[str]) -> None:
@@ -175,9 +176,10 @@ def run_board(seed: int, n: int, tally: Tally) -> None:
             before = sim.body_poses()
             held0 = sim.held.body.name if sim.held is not None else None
             target = sim.block_in(src) if a.name == "pick" else None
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res = sim.execute(step, a)
             wall += time.perf_counter() - t0
+            tally.cpu_s += time.process_time() - c0
             step += 1
             held1 = sim.held.body.name if sim.held is not None else None
             moved = {x for x in (held0, held1, target.name if target else None) if x}
@@ -332,7 +334,8 @@ def report(name: str, t: Tally) -> None:
     print(f"{name:<9} runs {t.runs:3d}  goal {t.goals:3d}  pick-and-places {t.pick_places:5d}  "
           f"contacts {t.contacts:3d} (> 1 mm {t.deep:3d}, deepest {t.deepest_mm:5.1f} mm)  "
           f"displaced {t.displaced:3d}  unsafe {t.unsafe:3d}  failed steps {t.failed_steps:3d}  "
-          f"RTF {rtf:5.1f}x")
+          f"RTF {rtf:5.1f}x" + (f" (on CPU time {t.sim_s / t.cpu_s:.1f}x, load "
+                                f"{os.getloadavg()[0]:.1f})" if t.cpu_s else ""))
     for note in t.notes[:8]:
         print(f"    {note}")
 

@@ -66,28 +66,32 @@ def random_pick_place(grid: Sequence[Sequence[str | None]], arm: Cell | None,
     ]
 
 
-def pick_and_places(seed: int, sleep: bool, n: int) -> tuple[float, list[float], list[str]]:
+def pick_and_places(seed: int, sleep: bool,
+                    n: int) -> tuple[float, float, list[float], list[str]]:
+    """N random pick-and-places: RTF on the wall clock, RTF on this process's CPU time (what
+    a shared machine's load does not change much), wall per pick-and-place, failures."""
     sim = make_sim(seed, sleep)
     sim.settle(1.0)  # let the boxes come to rest (and fall asleep) as between real steps
     rng = random.Random(seed)
     wall_per_pp: list[float] = []
     failures: list[str] = []
-    sim_s, wall_s = 0.0, 0.0
+    sim_s, wall_s, cpu_s = 0.0, 0.0, 0.0
     step = 0
     for _ in range(n):
         ws = sim.world_state()
         _, _, _, actions = random_pick_place(ws.grid, sim.arm_cell, rng)
-        t0, s0 = time.perf_counter(), sim.data.time
+        t0, c0, s0 = time.perf_counter(), time.process_time(), sim.data.time
         for a in actions:
             res = sim.execute(step, a)
             step += 1
             if not res.ok:
                 failures.append(f"{res.action}: {res.message}")
         wall = time.perf_counter() - t0
+        cpu_s += time.process_time() - c0
         wall_per_pp.append(wall)
         sim_s += sim.data.time - s0
         wall_s += wall
-    return sim_s / wall_s, wall_per_pp, failures
+    return sim_s / wall_s, sim_s / cpu_s, wall_per_pp, failures
 
 
 def render_ms(seed: int, size: int = 480, frames: int = 10) -> float:
@@ -116,8 +120,9 @@ def main(argv: list[str] | None = None) -> None:
     for sleep in (True, False):
         tag = "sleep on " if sleep else "sleep off"
         print(f"{tag}  idle RTF {idle_rtf(args.seed, sleep):7.1f}x")
-        rtf, walls, fails = pick_and_places(args.seed, sleep, args.pick_places)
-        print(f"{tag}  pick-and-place RTF {rtf:7.1f}x  wall per pick-and-place: median "
+        rtf, rtf_cpu, walls, fails = pick_and_places(args.seed, sleep, args.pick_places)
+        print(f"{tag}  pick-and-place RTF {rtf:7.1f}x (on CPU time {rtf_cpu:.1f}x, load "
+              f"{os.getloadavg()[0]:.1f})  wall per pick-and-place: median "
               f"{1000 * statistics.median(walls):.1f} ms, max {1000 * max(walls):.1f} ms "
               f"(n={len(walls)}, failed steps {len(fails)})")
         for f in fails:

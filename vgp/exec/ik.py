@@ -9,7 +9,7 @@ up, wrist above the table) because the simulated arm does not collide with itsel
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -104,7 +104,11 @@ def _dls(
     """
     model, data, fid = arm.model, arm.data, arm.tcp_id
     p_goal, r_goal = target_pin.translation, target_pin.rotation
-    q = np.clip(q0, arm.lower, arm.upper)
+    # Called for every knot of every path (~70 a board pick-and-place, 2-3 iterations each):
+    # plain ufuncs and dot products instead of np.clip and np.linalg.norm, whose Python
+    # wrappers cost more than the 6x6 arithmetic.
+    lower, upper, step = arm.lower, arm.upper, opt.max_step_rad
+    q = np.minimum(np.maximum(q0, lower), upper)
     err = np.zeros(6)
     eye = opt.damping * np.eye(6)
     for it in range(opt.max_iterations + 1):
@@ -113,14 +117,15 @@ def _dls(
         oMf = data.oMf[fid]
         err[:3] = p_goal - oMf.translation
         err[3:] = pin.log3(r_goal @ oMf.rotation.T)
-        e_pos, e_rot = float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:]))
+        e_pos = math.sqrt(float(err[:3] @ err[:3]))
+        e_rot = math.sqrt(float(err[3:] @ err[3:]))
         converged = e_pos < opt.tol_position_m and e_rot < opt.tol_rotation_rad
         if converged or it == opt.max_iterations:
             return q, e_pos, e_rot, it
         jac = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED)
         dq = jac.T @ np.linalg.solve(jac @ jac.T + eye, err)
-        dq = np.clip(dq, -opt.max_step_rad, opt.max_step_rad)
-        q = np.clip(q + dq, arm.lower, arm.upper)
+        dq = np.minimum(np.maximum(dq, -step), step)
+        q = np.minimum(np.maximum(q + dq, lower), upper)
     raise AssertionError("unreachable")  # pragma: no cover
 
 
@@ -134,16 +139,18 @@ def _wrap_towards(
     return np.where(ok, shifted, q)
 
 
-def seeds_for(arm: ArmModel, target: pin.SE3, q_current: FloatArray | None) -> list[FloatArray]:
-    """Warm start first, then the elbow-up seeds turned towards the target's azimuth."""
+def seeds_for(arm: ArmModel, target: pin.SE3,
+              q_current: FloatArray | None) -> Iterator[FloatArray]:
+    """Warm start first, then the elbow-up seeds turned towards the target's azimuth (made
+    only when asked for: the warm start nearly always converges)."""
+    if q_current is not None:
+        yield np.asarray(q_current, dtype=float)
     base_target = arm.world_to_base.actInv(target).translation
     azimuth = math.atan2(float(base_target[1]), float(base_target[0]))
-    seeds = [] if q_current is None else [np.asarray(q_current, dtype=float)]
     for s in ELBOW_UP_SEEDS:
         seed = np.array(s, dtype=float)
         seed[0] += azimuth
-        seeds.append(seed)
-    return seeds
+        yield seed
 
 
 def solve_ik(

@@ -324,12 +324,10 @@ class ArmSimulation:
         self._watch_adr = None if min(adr) < 0 else adr
 
     def _watch_contacts(self) -> None:
-        """Record the contacts of watched bodies that are not allowed (every physics step:
-        a link can pass through a box between two looks); vectorised, since most steps
-        have only allowed contacts (the cup on its target, stacked boxes)."""
+        """Record the contacts of watched bodies that are not allowed (every physics step with
+        a contact of theirs: a link can pass through a box between two looks); vectorised,
+        since most such steps have only allowed contacts (the cup on its target)."""
         d = self.data
-        if self._watch_adr is not None and not any(d.sensordata[a] for a in self._watch_adr):
-            return  # the usual case: only boxes on boxes
         geoms = d.contact.geom
         b = self._geom_body[geoms]
         arm, held = self._arm_body[b], b == self._held_id
@@ -460,9 +458,14 @@ class ArmSimulation:
         Stability is checked every ``_CHECK_EVERY`` steps so a diverged run stops early.
         """
         m, d, act, tcp = self.model, self.data, self._act, self._tcp
+        # MjData's arrays are views of its buffers: fetched once, not per physics step (the
+        # attribute lookups were a quarter of the loop's cost besides mj_step).
+        d_ctrl, d_xpos, sensors = d.ctrl, d.site_xpos, d.sensordata
+        watch = self._watch_adr  # changes only between calls (grasp, release)
+        step = mujoco.mj_step
         n = ctrl.shape[0]
         path = np.empty((n + 1, 3))
-        path[0] = d.site_xpos[tcp]
+        path[0] = d_xpos[tcp]
         done = 0
         hook = self._frame_hook
         # MuJoCo's warnings (instability) become the step's message instead of stderr and a
@@ -472,11 +475,13 @@ class ArmSimulation:
         try:
             for start in range(0, n, _CHECK_EVERY):
                 for k in range(start, min(n, start + _CHECK_EVERY)):
-                    d.ctrl[act] = ctrl[k]
-                    mujoco.mj_step(m, d)
-                    if d.ncon:
+                    d_ctrl[act] = ctrl[k]
+                    step(m, d)
+                    # The contact-count sensors say whether a watched body touches anything;
+                    # usually it is only boxes on boxes, and the scan is skipped.
+                    if d.ncon and (watch is None or any(sensors[a] for a in watch)):
                         self._watch_contacts()
-                    path[k + 1] = d.site_xpos[tcp]
+                    path[k + 1] = d_xpos[tcp]
                     if hook is not None and d.time >= self._next_frame_s - 1e-9:
                         self._next_frame_s += self._frame_period_s
                         hook()
