@@ -33,6 +33,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported (headless
 import argparse
 import math
 import random
+import signal
 import sys
 import tempfile
 import time
@@ -136,12 +137,13 @@ class PortWatch:
         self.poses = after
 
 
-def run_port(scenario: PortScenario, tally: Tally, time_limit: float) -> str:
-    """Plan with gps and execute; '' or why it did not run."""
+def run_port(scenario: PortScenario, tally: Tally, time_limit: float,
+             planner: str = "gps") -> str:
+    """Plan (gps unless told) and execute; '' or why it did not run."""
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "s.yaml"
         path.write_text(port_scenario_to_yaml(scenario), encoding="utf-8")
-        out = plan(load([str(path)]), PlanOptions(time_limit=time_limit))
+        out = plan(load([str(path)]), PlanOptions(planner=planner, time_limit=time_limit))
     if not out.solved:
         return f"no plan ({out.status})"
     watch = PortWatch(scenario, tally)
@@ -267,44 +269,50 @@ SWEEP_HEAD = (f"{'sizes':<16} {'gen':>5} {'refused':>7} {'executed':>8} {'IKErro
               f"{'failed':>6} {'sim s':>8} {'wall s':>7}")
 
 
-def execute_sweep(drawn: Sequence[Drawn], time_limit: float) -> SweepRow:
-    """Plan (gps) and execute every scenario the reach check passed; print the table by
+def execute_sweep(drawn: Sequence[Drawn], time_limit: float, planner: str = "gps") -> SweepRow:
+    """Plan and execute every scenario the reach check passed; print the table by
     depth x width and cell size, every refusal's reason and everything that went wrong."""
     rows: dict[str, SweepRow] = {}
     total = SweepRow()
     notes: list[str] = []
-    for k, dr in enumerate(drawn):
-        d, w, h, c = dr.size
-        label = f"{d}x{w}, {100 * c:.0f} cm"
-        row = rows.setdefault(label, SweepRow())
-        for r in (row, total):
-            r.generated += 1
-        what = f"{dr.scenario.name} ({d}x{w}x{h}, {100 * c:.0f} cm cells)"
-        if dr.refusal:
+    stopped = ""
+    try:
+        for k, dr in enumerate(drawn):
+            d, w, h, c = dr.size
+            label = f"{d}x{w}, {100 * c:.0f} cm"
+            row = rows.setdefault(label, SweepRow())
             for r in (row, total):
-                r.refused[dr.refusal] += 1
-            notes.append(f"refused {what}: {dr.problems[0]}"
-                         + (f" (+{len(dr.problems) - 1} more)" if len(dr.problems) > 1 else ""))
-            continue
-        one = Tally()
-        why = run_port(dr.scenario, one, time_limit)
-        for r in (row, total):
-            r.executed += not why
-            r.ik_errors += why.startswith("IKError")
-            r.not_run += bool(why) and not why.startswith("IKError")
-            _merge(r.tally, one)
-        if why:
-            notes.append(f"{what}: {why[:200]}")
-        elif one.goals != one.runs or one.deep or one.displaced or one.failed_steps:
-            notes.append(f"{what}: goal {'reached' if one.goals else 'NOT reached'}; "
-                         + "; ".join(one.notes[:3]))
-        print(f"    [{k + 1}/{len(drawn)}] {what}: "
-              + (why[:120] if why else f"{one.pick_places} p&p, goal {bool(one.goals)}, "
-                 f"sim {one.sim_s:.0f} s, wall {one.wall_s:.0f} s"), flush=True)
+                r.generated += 1
+            what = f"{dr.scenario.name} ({d}x{w}x{h}, {100 * c:.0f} cm cells)"
+            if dr.refusal:
+                for r in (row, total):
+                    r.refused[dr.refusal] += 1
+                notes.append(f"refused {what}: {dr.problems[0]}"
+                             + (f" (+{len(dr.problems) - 1} more)" if len(dr.problems) > 1 else ""))
+                continue
+            one = Tally()
+            why = run_port(dr.scenario, one, time_limit, planner)
+            for r in (row, total):
+                r.executed += not why
+                r.ik_errors += why.startswith("IKError")
+                r.not_run += bool(why) and not why.startswith("IKError")
+                _merge(r.tally, one)
+            if why:
+                notes.append(f"{what}: {why[:200]}")
+            elif one.goals != one.runs or one.deep or one.displaced or one.failed_steps:
+                notes.append(f"{what}: goal {'reached' if one.goals else 'NOT reached'}; "
+                             + "; ".join(one.notes[:3]))
+            print(f"    [{k + 1}/{len(drawn)}] {what}: "
+                  + (why[:120] if why else f"{one.pick_places} p&p, goal {bool(one.goals)}, "
+                     f"> 1 mm {one.deep}, displaced {one.displaced}, failed steps "
+                     f"{one.failed_steps}, sim {one.sim_s:.0f} s, wall {one.wall_s:.0f} s"),
+                  flush=True)
+    except KeyboardInterrupt:  # SIGINT, or SIGTERM (main): the table of what ran so far
+        stopped = f" (stopped after {total.generated} of {len(drawn)})"
     print(SWEEP_HEAD)
     for label in sorted(rows):
         print(rows[label].line(label))
-    print(total.line("total"))
+    print(total.line("total") + stopped)
     for reason, n in total.refused.most_common():
         print(f"    refused {n:4d}: {reason}")
     for note in notes:
@@ -340,6 +348,10 @@ def report(name: str, t: Tally) -> None:
         print(f"    {note}")
 
 
+def _interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a smoke run (a few of each)")
@@ -351,9 +363,19 @@ def main(argv: list[str] | None = None) -> None:
                          "check (default: 240, 12 with --quick)")
     ap.add_argument("--sweep-only", action="store_true",
                     help="only the generator sweep (default: off)")
+    ap.add_argument("--sweep-pick", metavar="I,J,...", default="",
+                    help="execute only these of the sweep's scenarios (1-based, as its progress "
+                         "lines number them; default: all)")
+    ap.add_argument("--planner", choices=("gps", "fd"), default="gps",
+                    help="planner of the sweep's scenarios (default: gps)")
+    ap.add_argument("--boards", type=int, metavar="N", default=None,
+                    help="8x8 boards of 100 random pick-and-places each (default: 7, 1 of 10 "
+                         "with --quick)")
     args = ap.parse_args(argv)
+    signal.signal(signal.SIGTERM, _interrupt)  # a stopped sweep still prints its table
     q = args.quick
     boards, per_board = (1, 10) if q else (7, 100)
+    boards = boards if args.boards is None else args.boards
     classes = ["3x3", "4x4"] if q else ["3x3", "4x4", "5x4", "6x6"]
     per_class = 1 if q else 2
     sweep_n = args.sweep if args.sweep is not None else (12 if q else 240)
@@ -361,11 +383,15 @@ def main(argv: list[str] | None = None) -> None:
 
     print(f"sweep: {sweep_n} scenarios from vgp generate port's generator over "
           f"{len(SWEEP_SIZES)} sizes (depth 1-3, width 3-8, max height 2-5, cells 5/8/10 cm); "
-          "each refused by the reach check (with the reason) or planned by gps (limit "
+          "each refused by the reach check (with the reason) or planned by "
+          f"{args.planner} (limit "
           f"{args.time_limit:.0f} s) and executed")
     drawn, bad_args = sweep(sweep_n, args.seed)
     print(f"    ({bad_args} calls refused by the generator's argument checks, drawn again)")
-    swept = execute_sweep(drawn, args.time_limit)
+    if args.sweep_pick:
+        picked = {int(i) for i in args.sweep_pick.split(",")}
+        drawn = [dr for k, dr in enumerate(drawn, 1) if k in picked]
+    swept = execute_sweep(drawn, args.time_limit, args.planner)
     print(f"sweep: {swept.generated} generated, {sum(swept.refused.values())} refused with "
           f"the reason, {swept.executed} executed, IKError in {swept.ik_errors}, "
           f"{swept.not_run} not run, goal reached in {swept.tally.goals}; wall "
