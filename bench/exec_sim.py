@@ -6,9 +6,11 @@ Scenes: a 5x5 board of 5 cm cells with 12 blocks (``--rows/--cols/--blocks`` to 
 cells, run as plan steps through :class:`vgp.exec.sim.Simulation`, so IK, trajectory
 generation and the Python control loop are included. Each runs with MuJoCo's sleep on (the
 scene's default) and off. Issue target: RTF >= 20 on 2 cores (MuJoCo is single-threaded here).
+The RTF is given on the wall clock and on this process's CPU time: on a shared machine the
+first falls with the load average (printed beside it), the second much less.
 
     .venv/bin/python bench/exec_sim.py [--pick-places 10] [--seed 0]
-    .venv/bin/python bench/exec_sim.py --rows 8 --cols 8 --blocks 40
+    .venv/bin/python bench/exec_sim.py --rows 8 --cols 8 --blocks 40 --sleep-on-only --no-render
 """
 
 from __future__ import annotations
@@ -113,11 +115,13 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--cols", type=int, default=5)
     ap.add_argument("--blocks", type=int, default=12)
     ap.add_argument("--no-render", action="store_true", help="skip the rendering timing")
+    ap.add_argument("--sleep-on-only", action="store_true",
+                    help="skip the runs with MuJoCo's sleep off (default: both)")
     args = ap.parse_args(argv)
     BOARD.update(rows=args.rows, cols=args.cols, blocks=args.blocks)
     print(f"scene: {args.rows}x{args.cols} board of 5 cm cells, {args.blocks} blocks, "
           "timestep 2 ms, no rendering")
-    for sleep in (True, False):
+    for sleep in (True,) if args.sleep_on_only else (True, False):
         tag = "sleep on " if sleep else "sleep off"
         print(f"{tag}  idle RTF {idle_rtf(args.seed, sleep):7.1f}x")
         rtf, rtf_cpu, walls, fails = pick_and_places(args.seed, sleep, args.pick_places)
