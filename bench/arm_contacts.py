@@ -368,6 +368,9 @@ def main(argv: list[str] | None = None) -> None:
                          "lines number them; default: all)")
     ap.add_argument("--planner", choices=("gps", "fd"), default="gps",
                     help="planner of the sweep's scenarios (default: gps)")
+    ap.add_argument("--caserta", type=int, metavar="N", default=None,
+                    help="Caserta instances per class (default: 2 of 3x3, 4x4, 5x4, 6x6; 1 of "
+                         "3x3, 4x4 with --quick; 0: none)")
     ap.add_argument("--boards", type=int, metavar="N", default=None,
                     help="8x8 boards of 100 random pick-and-places each (default: 7, 1 of 10 "
                          "with --quick)")
@@ -377,7 +380,7 @@ def main(argv: list[str] | None = None) -> None:
     boards, per_board = (1, 10) if q else (7, 100)
     boards = boards if args.boards is None else args.boards
     classes = ["3x3", "4x4"] if q else ["3x3", "4x4", "5x4", "6x6"]
-    per_class = 1 if q else 2
+    per_class = (1 if q else 2) if args.caserta is None else args.caserta
     sweep_n = args.sweep if args.sweep is not None else (12 if q else 240)
     t_all = time.perf_counter()
 
