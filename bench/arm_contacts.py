@@ -19,9 +19,9 @@ target and the carried body's support) deeper than 1 mm, bodies other than the s
 displaced by more than 5 mm or 2 deg, steps refused as unsafe, failed steps; per run: goal
 reached, read back from the simulator.
 
-    nice -n 5 .venv/bin/python bench/arm_contacts.py            # the issue's figures, ~20 min
-    .venv/bin/python bench/arm_contacts.py --quick              # a smoke run, ~2 min
-    nice -n 5 .venv/bin/python bench/arm_contacts.py --sweep-only   # the sweep alone
+    nice -n 5 .venv/bin/python bench/arm_contacts.py     # the issue's figures, ~1 h (load 12)
+    .venv/bin/python bench/arm_contacts.py --quick       # a smoke run, ~2 min
+    nice -n 5 .venv/bin/python bench/arm_contacts.py --sweep-only  # the sweep alone, ~30 min
 """
 
 from __future__ import annotations
