@@ -236,7 +236,7 @@ class LiftedPlanner:
         self.ev.close()
 
     def _holds_goal(self, g: GoalAtom) -> bool:
-        return (g[0] in self.state) == g[1]
+        return (g[0] in self.state.atoms) == g[1]
 
     def _achieve(self, goal: GoalAtom, stack: tuple[GoalAtom, ...],
                  visited: set[GoalAtom]) -> tuple[Operator, Env] | None:
@@ -307,7 +307,7 @@ class LiftedPlanner:
         return op, binding
 
     def _missing(self, op: Operator, binding: Env) -> list[GoalAtom]:
-        state = self.state
+        state = self.state.atoms  # the bare set: membership without a Python-level call
         missing: list[GoalAtom] = [(a, True) for a in (substitute(p, binding)
                                                        for p in op.pre) if a not in state]
         missing += [(a, False) for a in (substitute(p, binding) for p in op.neg)
@@ -354,7 +354,7 @@ class LiftedPlanner:
 
     def apply(self, op: Operator, binding: Env) -> Undo:
         """Apply the instance; what changed, for :meth:`undo`."""
-        state = self.state
+        state = self.state.atoms
         removed = [a for a in (substitute(p, binding) for p in op.delete) if a in state]
         for a in removed:
             self._set(a, False)

@@ -37,7 +37,9 @@ class Formulas:
 
     def view(self, current: GoalAtom | None = None, stack: tuple[GoalAtom, ...] = ()) -> View:
         """The evaluator's view of the state, deciding for ``current`` below ``stack``."""
-        return View(cast(frozenset[int], self.state), current, stack,
+        # ``state`` is only tested for membership: the bare set answers that without a
+        # Python-level ``__contains__`` (a third of the lookups' time on a Caserta bay).
+        return View(cast(frozenset[int], self.state.atoms), current, stack,
                     facts=cast(Any, self.state))
 
     def count(self, what: str) -> None:

@@ -172,34 +172,51 @@ class Spaces:
                 seen.add(k)
                 yield {v: s[v] for v in g.vars}
 
-    def count_upto(self, groups: list[Group], limit: int, view: View) -> int:
+    def count_upto(self, groups: list[Group], limit: int, view: View,
+                   memo: dict[int, tuple[Group, int, int]] | None = None) -> int:
+        """The number of candidates in ``groups``, counted up to ``limit`` (at least
+        ``limit`` when there are more). ``memo``: per group, what an earlier count in the
+        same state found (one decision counts the same narrowed group several times:
+        once to keep it, again to see whether more than one candidate is left)."""
         n = 0
         for g in groups:
-            if g.explicit is not None:
-                n += len(g.explicit)
-                if n >= limit:
-                    return n
-                continue
-            # Distinct values of the free variables, without building candidates.
-            free = [v for v in g.vars if v not in g.fixed]
-            f = self.fs.conj(g.conds)
-            quick = self._quick_count(g, free)
-            if quick is not None:
-                n += quick
-            elif not free:
-                n += self.fs.holds(f, g.fixed, view)
+            want = limit - n
+            if memo is None:
+                n += self._count_one(g, want, view)
             else:
-                seen: set[object] = set()
-                one = free[0] if len(free) == 1 else None
-                for s in self.fs.solutions(f, g.fixed, view, free):
-                    k = s[one] if one is not None else tuple([s[v] for v in free])
-                    if k not in seen:
-                        seen.add(k)
-                        n += 1
-                        if n >= limit:
-                            return n
+                got = memo.get(id(g))
+                # (group, count, limit it was counted to): exact if below that limit
+                if got is not None and got[0] is g and (got[1] < got[2] or got[1] >= want):
+                    n += got[1]
+                else:
+                    k = self._count_one(g, want, view)
+                    memo[id(g)] = (g, k, want)  # the group is kept: its id stays its own
+                    n += k
             if n >= limit:
                 return n
+        return n
+
+    def _count_one(self, g: Group, limit: int, view: View) -> int:
+        if g.explicit is not None:
+            return len(g.explicit)
+        # Distinct values of the free variables, without building candidates.
+        free = [v for v in g.vars if v not in g.fixed]
+        quick = self._quick_count(g, free)
+        if quick is not None:
+            return quick
+        f = self.fs.conj(g.conds)
+        if not free:
+            return int(self.fs.holds(f, g.fixed, view))
+        seen: set[object] = set()
+        n = 0
+        one = free[0] if len(free) == 1 else None
+        for s in self.fs.solutions(f, g.fixed, view, free):
+            k = s[one] if one is not None else tuple([s[v] for v in free])
+            if k not in seen:
+                seen.add(k)
+                n += 1
+                if n >= limit:
+                    return n
         return n
 
     def _quick_count(self, g: Group, free: list[str]) -> int | None:
@@ -319,9 +336,11 @@ class ChoicePoint:
         self.spaces = spaces
         self.current = current
         self.view = view
+        # The state stays as it is while one decision is made: counts keep.
+        self._counts: dict[int, tuple[Group, int, int]] = {}
 
     def many(self, parts: list[Group]) -> bool:
-        return self.spaces.count_upto(parts, 2, self.view) > 1
+        return self.spaces.count_upto(parts, 2, self.view, self._counts) > 1
 
     def select(self, rule: Rule, parts: list[Group]) -> list[tuple[Key, Group]]:
         return [got for g in parts if (got := self._best(rule, g)) is not None]
@@ -335,7 +354,7 @@ class ChoicePoint:
                 kept.append(g)
                 continue
             g2 = sp.narrow(g, sp.fs.negation(sp.exists(prep)), env, view)
-            if sp.count_upto([g2], 1, view):
+            if sp.count_upto([g2], 1, view, self._counts):
                 kept.append(g2)
         return kept
 
@@ -357,7 +376,7 @@ class ChoicePoint:
         if prep.keys:
             return sp.argmin(g, prep, env, view)
         g2 = sp.narrow(g, sp.exists(prep), env, view)
-        return ((), g2) if sp.count_upto([g2], 1, view) else None
+        return ((), g2) if sp.count_upto([g2], 1, view, self._counts) else None
 
 
 def _rename(node: Any, mapping: Mapping[str, str]) -> Any:
