@@ -4,10 +4,12 @@ decision) on fixed tasks, the same plans before and after each change.
     .venv/bin/python bench/engine_throughput.py [--repeat N] [--tasks NAME ...] [--json OUT]
 
 Each task is grounded once (not timed), then searched ``--repeat`` times without plan
-improvement; the best of the runs is reported (the machine is shared: the minimum is the
-least disturbed). ``nodes/s`` is expanded states per second of search; ``us/dec`` is search
-time per policy call (goals, operators, bindings, apply-first: the rules' decisions on the
-rule-guided tasks, the estimate's on the others). The plan's cost, length and a hash of its
+improvement; the best of the runs is reported. Times are this process's CPU seconds
+(``search_s``): the machine is shared (load averages of 10 on 2 cores were seen), and wall
+time there is mostly waiting; the minimum is the least disturbed. ``nodes/s`` is expanded
+states per CPU second of search; ``us/dec`` is search time per policy call (goals,
+operators, bindings, apply-first: the rules' decisions on the rule-guided tasks; on the
+others, the estimate's goal and operator choices). The plan's cost, length and a hash of its
 actions are printed so that a speed-up can be seen to keep the plans; ``--check FILE``
 compares them (and the node counts) with a ``--json`` file written earlier.
 
@@ -118,9 +120,9 @@ def run(spec: Spec, repeat: int, time_limit: float) -> dict[str, Any]:
     best: dict[str, Any] | None = None
     for _ in range(repeat):
         policy = Counting(inner) if inner is not None else None
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         res = search(task, spec.strategy, time_limit, policy=policy, improve=False, grounded=gt)
-        dt = time.perf_counter() - t0
+        dt = time.process_time() - t0
         if res.status is not Status.SOLVED:
             raise SystemExit(f"{spec.name}: {res.status.value} after {res.nodes} nodes")
         calls = policy.calls if policy is not None else sum(
@@ -141,9 +143,9 @@ def run_lifted(spec: Spec, task: Task, policy: RulePolicy, repeat: int, time_lim
     decisions those it counts (goal, operator and bindings choices)."""
     best: dict[str, Any] | None = None
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         res = plan_lifted(task, policy.rules, time_limit)
-        dt = time.perf_counter() - t0
+        dt = time.process_time() - t0
         if res.status != "solved":
             raise SystemExit(f"{spec.name}: {res.status} after {res.steps} steps")
         text = "\n".join(f"{a.name} {' '.join(a.args)}" for a in res.plan)
