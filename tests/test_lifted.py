@@ -21,6 +21,7 @@ from vgp.rules import RulePolicy, ast, load_rules
 from vgp.rules.ast import RuleSet
 from vgp.rules.lifted import LiftedPlanner, LiftedState, plan_lifted
 from vgp.rules.lifted.nearest import Minimiser
+from vgp.rules.lifted.space import Group, Spaces
 
 ROOT = Path(__file__).resolve().parent.parent
 MIXED = ROOT / "domains/mixed_pieces.pddl"
@@ -429,3 +430,27 @@ def test_operators_no_instance_of_can_ever_apply_are_not_counted() -> None:
     assert {"relocate-small", "relocate-large", "retrieve-small", "insert-small"} <= names
     actual = len(ground(task).actions)
     assert actual <= ground_size(task) <= 1.25 * actual
+
+
+def test_one_decisions_group_counts_are_kept_and_change_nothing(
+        rules: RuleSet, monkeypatch: pytest.MonkeyPatch) -> None:
+    task = task_from_data(MIXED, generate(12, 12, 50, 6, seed=3).problem())
+    lp = LiftedPlanner(task, rules)
+    groups, view = lp._top_groups(), lp.fs.view()
+    calls: list[int] = []
+    one = Spaces._count_one
+    monkeypatch.setattr(Spaces, "_count_one", lambda self, g, limit, v: (
+        calls.append(limit), one(self, g, limit, v))[1])
+    limits = (1, 2, 3, 2, 1)
+    plain = [lp.spaces.count_upto(groups, limit, view) for limit in limits]
+    assert len(calls) == len(limits)
+    calls.clear()
+    memo: dict[int, tuple[Group, int, int]] = {}
+    assert [lp.spaces.count_upto(groups, limit, view, memo) for limit in limits] == plain
+    # At most counted to 1, 2 and 3: the later asks at 2 and 1 are answered by the memo.
+    assert len(groups) == 1 and 1 <= len(calls) <= 3
+    with_memo = plan_lifted(task, rules)
+    monkeypatch.setattr(Spaces, "count_upto", lambda self, gs, limit, v, memo=None: sum(
+        one(self, g, limit, v) for g in gs) if limit > 1 else int(any(
+            one(self, g, 1, v) for g in gs)))
+    assert plan_lifted(task, rules).plan == with_memo.plan

@@ -269,7 +269,8 @@ class Evaluator:
                 if e.fv and is_static(e):
                     fn = _memoized(fn, tuple(sorted(e.fv)))
                 elif isinstance(e, ast.Aggregate | ast.IfExpr) and not _reads_the_descent(e):
-                    fn = _memoized(fn, tuple(sorted(e.fv)), per_state=True)
+                    fn = _memoized(fn, tuple(sorted(e.fv)), per_state=True,
+                                   reads=_predicates_read(e))
             got = self._compiled[key] = fn
         return got  # type: ignore[return-value]
 
@@ -646,23 +647,48 @@ def _reads_the_descent(node: ast.Formula | ast.Expr) -> bool:
         ast.GoalKind.CURRENT, ast.GoalKind.STACK))
 
 
-def _memoized(fn: Val, variables: tuple[str, ...], per_state: bool = False) -> Val:
+def _predicates_read(node: ast.Formula | ast.Expr) -> tuple[str, ...]:
+    """The state predicates ``node``'s value depends on: its non-static atoms' and its
+    pending goals' (a goal is pending while its fact is absent: that fact's predicate)."""
+    preds: set[str] = set()
+
+    def visit(n: ast.Formula | ast.Expr) -> bool:
+        if (isinstance(n, ast.Atom) and not n.static) or (
+                isinstance(n, ast.GoalRef) and n.kind is ast.GoalKind.PENDING):
+            preds.add(n.pred)
+        return False
+
+    _mentions(node, visit)
+    return tuple(sorted(preds))
+
+
+def _memoized(fn: Val, variables: tuple[str, ...], per_state: bool = False,
+              reads: tuple[str, ...] | None = None) -> Val:
     """``fn`` answered once per value of ``variables`` (a static expression's all), or with
     ``per_state``, once per value while the state stays the same: the lifted engine's state
-    counts its changes (``version``); other views are then not memoized. A decision asks for
-    a stack's earliest retrieval once per candidate and per level."""
+    counts its changes (``version``, and per predicate ``pred_version``); other views are
+    then not memoized. With ``reads`` (the predicates the value depends on), the memo lasts
+    while those stay unchanged: a container's priority outlives the moves around it, where
+    the whole state's version changes at every step. A decision asks for a stack's earliest
+    retrieval once per candidate and per level."""
     memo: dict[tuple[str, ...], float | None] = {}
-    seen: list[Any] = [None, None]  # (the state, its version) the memo is for
+    seen: list[Any] = [None, None]  # (the state, its stamp) the memo is for
 
     def memo_val(env: Env, view: View) -> float | None:
         if per_state:
             facts = view.facts
-            version = getattr(facts, "version", None)
-            if version is None:
+            pv = getattr(facts, "pred_version", None)
+            stamp: Any
+            if pv is None:
                 return fn(env, view)
-            if seen[1] != version or seen[0] is not facts:
+            if reads is None:
+                stamp = getattr(facts, "version", None)
+            else:
+                get = pv.get
+                stamp = tuple([get(p, 0) for p in reads])
+            if seen[1] != stamp or seen[0] is not facts:
                 memo.clear()
-                seen[0], seen[1] = facts, version
+                seen[0], seen[1] = facts, stamp
         key = tuple([env[v] for v in variables])
         try:
             return memo[key]

@@ -29,6 +29,7 @@ class LiftedState:
                  ) -> None:
         self.atoms: set[Atom] = set()
         self.version = 0  # counts the changes: what is computed from the state keys on it
+        self.pred_version: dict[str, int] = {}  # the same, per predicate
         self.by_pred: dict[str, dict[Args, None]] = {}
         self._by_pos: dict[tuple[str, int], dict[str, dict[Args, None]]] = {}
         self._goals = goals if goals is not None else frozenset()
@@ -50,6 +51,7 @@ class LiftedState:
         self.version += 1
         self.atoms.add(atom)
         pred, args = atom[0], atom[1:]
+        self.pred_version[pred] = self.pred_version.get(pred, 0) + 1
         self.by_pred.setdefault(pred, {})[args] = None
         for i, v in enumerate(args):
             self._by_pos.setdefault((pred, i), {}).setdefault(v, {})[args] = None
@@ -65,6 +67,7 @@ class LiftedState:
         self.version += 1
         self.atoms.discard(atom)
         pred, args = atom[0], atom[1:]
+        self.pred_version[pred] = self.pred_version.get(pred, 0) + 1
         del self.by_pred[pred][args]
         for i, v in enumerate(args):
             index = self._by_pos[(pred, i)]
