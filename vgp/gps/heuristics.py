@@ -45,26 +45,20 @@ def h_add(
     nfacts = len(gt.facts)
     best = [INF] * nfacts
     support = [-1] * nfacts
-    # The facts given a finite cost, so that the result's dictionaries are built from them
-    # rather than from every fact (a relaxed exploration that stops at the goals reaches
-    # a fraction); nobody reads those dictionaries in order.
-    reached = list(state)
-    for f in reached:
+    for f in state:
         best[f] = 0.0
     remaining = list(pre_count)
     open_goals = gt.goal - state
     goals_left = len(open_goals) if until_goal else -1
     acc = [0.0] * len(adds)
-    heap: list[tuple[float, int]] = [(0.0, f) for f in reached]
+    heap: list[tuple[float, int]] = [(0.0, f) for f in state]
     heapq.heapify(heap)
     done = bytearray(nfacts)
-    push, pop, grow = heapq.heappush, heapq.heappop, reached.append
+    push, pop = heapq.heappush, heapq.heappop
     for i in gt.no_pre:
         c = weights[i]
         for q in adds[i]:
             if c < best[q]:
-                if best[q] == INF:
-                    grow(q)
                 best[q] = c
                 support[q] = i
                 push(heap, (c, q))
@@ -83,15 +77,12 @@ def h_add(
             if r == 0:
                 ci = a + weights[i]
                 for q in adds[i]:
-                    bq = best[q]
-                    if ci < bq:
-                        if bq == INF:
-                            grow(q)
+                    if ci < best[q]:
                         best[q] = ci
                         support[q] = i
                         push(heap, (ci, q))
-    cost = {f: best[f] for f in reached}
-    supporter = {f: support[f] for f in reached if support[f] >= 0}
+    cost = {f: c for f, c in enumerate(best) if c != INF}
+    supporter = {f: i for f, i in enumerate(support) if i >= 0}
     return Relaxed(cost, supporter)
 
 
