@@ -7,7 +7,9 @@ Each task is grounded once (not timed), then searched ``--repeat`` times without
 improvement; the best of the runs is reported. Times are this process's CPU seconds
 (``search_s``): the machine is shared (load averages of 10 on 2 cores were seen), and wall
 time there is mostly waiting; the minimum is the least disturbed. ``nodes/s`` is expanded
-states per CPU second of search; ``us/dec`` is search time per policy call (goals,
+states per CPU second of search; ``calls/node`` the Python function calls per node, counted
+under cProfile in one more run (deterministic: the figure to compare between commits when
+the load moves the times); ``us/dec`` is search time per policy call (goals,
 operators, bindings, apply-first: the rules' decisions on the rule-guided tasks; on the
 others, the estimate's goal and operator choices). The plan's cost, length and a hash of its
 actions are printed so that a speed-up can be seen to keep the plans; ``--check FILE``
@@ -22,9 +24,11 @@ benchmarks/ipc (lazy gbfs on h_FF, no rules).
 from __future__ import annotations
 
 import argparse
+import cProfile
 import hashlib
 import json
 import os
+import pstats
 import sys
 import time
 from collections.abc import Callable
@@ -134,7 +138,17 @@ def run(spec: Spec, repeat: int, time_limit: float) -> dict[str, Any]:
         if best is None or dt < best["search_s"]:
             best = row
     assert best is not None
+    best["calls"] = python_calls(lambda: search(task, spec.strategy, time_limit, policy=inner,
+                                                improve=False, grounded=gt))
     return _rates(best)
+
+
+def python_calls(fn: Callable[[], object]) -> int:
+    """Python function calls ``fn()`` makes: a measure of work that the machine's load does
+    not blur (CPU times on a shared machine varied by half between identical runs)."""
+    prof = cProfile.Profile()
+    prof.runcall(fn)
+    return int(pstats.Stats(prof).total_calls)  # type: ignore[attr-defined]
 
 
 def run_lifted(spec: Spec, task: Task, policy: RulePolicy, repeat: int, time_limit: float
@@ -155,6 +169,7 @@ def run_lifted(spec: Spec, task: Task, policy: RulePolicy, repeat: int, time_lim
         if best is None or dt < best["search_s"]:
             best = row
     assert best is not None
+    best["calls"] = python_calls(lambda: plan_lifted(task, policy.rules, time_limit))
     return _rates(best)
 
 
@@ -176,7 +191,8 @@ def main() -> int:
     args = ap.parse_args()
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(f"{'task':<15} {'nodes':>7} {'decisions':>9} {'search_s':>9} {'nodes/s':>9} "
-          f"{'us/dec':>7} {'cost':>5} {'len':>4} {'plan hash':<12} {'vs before':>9}")
+          f"{'us/dec':>7} {'calls/node':>10} {'cost':>5} {'len':>4} {'plan hash':<12} "
+          f"{'vs before (nodes/s, calls)':>26}")
     before = {}
     if args.check:
         before = {r["task"]: r for r in json.loads(args.check.read_text())["rows"]}
@@ -191,6 +207,8 @@ def main() -> int:
         if spec.name in before:
             b = before[spec.name]
             ratio = f"{row['nodes_per_s'] / b['nodes_per_s']:.2f}x"
+            if "calls" in b:
+                ratio += f" {b['calls'] / row['calls']:.2f}x fewer"
             if (row["hash"], row["cost"]) != (b["hash"], b["cost"]):
                 ratio += " PLAN DIFFERS"
                 failed = True
@@ -198,8 +216,9 @@ def main() -> int:
                 ratio += f" nodes {b['nodes']}->{row['nodes']}"
         print(f"{row['task']:<15} {row['nodes']:>7} {row['decisions']:>9} "
               f"{row['search_s']:>9.3f} {row['nodes_per_s']:>9.0f} "
-              f"{row['us_per_decision']:>7.1f} {row['cost']!s:>5} {row['length']:>4} "
-              f"{row['hash']:<12} {ratio:>9}", flush=True)
+              f"{row['us_per_decision']:>7.1f} {row['calls'] / row['nodes']:>10.0f} "
+              f"{row['cost']!s:>5} {row['length']:>4} "
+              f"{row['hash']:<12} {ratio:>26}", flush=True)
     print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     if args.json:
         commit = os.popen(f"git -C {ROOT} rev-parse --short HEAD").read().strip()
