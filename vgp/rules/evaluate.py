@@ -130,6 +130,8 @@ class Evaluator:
     # state's facts that are not goals. Generated joins use them; the closure form does not.
     exact_pending: ClassVar[bool] = False
     has_off_goal: ClassVar[bool] = False
+    # A state that holds atoms, not fact ids (the lifted one): membership needs no lookup.
+    facts_are_ids: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         task = self.gt.task
@@ -294,6 +296,8 @@ class Evaluator:
                 statics = self._static_set
                 return lambda env, view: build(env) in statics
             fact_id = self.gt.fact_id
+            if self.facts_are_ids:
+                return lambda env, view: build(env) in view.state
 
             def atom_test(env: Env, view: View) -> bool:
                 i = fact_id.get(build(env))

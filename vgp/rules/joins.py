@@ -80,6 +80,8 @@ class _Emitter:
             if f.static:
                 return f"{a} in statics"
             self.uses_state = True
+            if self.ev.facts_are_ids:  # the lifted state: an atom is its own id
+                return f"{a} in state"
             return f"fid.get({a}) in state"
         if isinstance(f, ast.GoalRef):
             a = self.atom(f.pred, f.args)

@@ -109,6 +109,7 @@ class LiftedEvaluator(Evaluator):
     pending: dict[bool, LiftedState]
     exact_pending = True
     has_off_goal = True
+    facts_are_ids = True
 
     def pending_facts(self, positive: bool, view: View) -> Any:
         return self.pending[positive]
