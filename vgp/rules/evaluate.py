@@ -20,7 +20,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from functools import cache
-from typing import Any, ClassVar
+from typing import Any, ClassVar, cast
 
 from vgp.gps.ground import GroundTask, same_mapping
 from vgp.rules import ast
@@ -297,7 +297,7 @@ class Evaluator:
                 return lambda env, view: build(env) in statics
             fact_id = self.gt.fact_id
             if self.facts_are_ids:
-                return lambda env, view: build(env) in view.state
+                return lambda env, view: build(env) in cast(Any, view.state)
 
             def atom_test(env: Env, view: View) -> bool:
                 i = fact_id.get(build(env))
