@@ -35,6 +35,7 @@ class LiftedState:
                  deadline: float | None = None) -> None:
         self.atoms: set[Atom] = set()
         self.version = 0  # counts the changes: what is computed from the state keys on it
+        self.pred_version: dict[str, int] = {}  # the same, per predicate
         self.by_pred: dict[str, dict[Args, None]] = {}
         self._by_pos: dict[tuple[str, int], dict[str, dict[Args, None]]] = {}
         self._goals = goals if goals is not None else frozenset()
@@ -58,6 +59,7 @@ class LiftedState:
         self.version += 1
         self.atoms.add(atom)
         pred, args = atom[0], atom[1:]
+        self.pred_version[pred] = self.pred_version.get(pred, 0) + 1
         self.by_pred.setdefault(pred, {})[args] = None
         for i, v in enumerate(args):
             self._by_pos.setdefault((pred, i), {}).setdefault(v, {})[args] = None
@@ -73,6 +75,7 @@ class LiftedState:
         self.version += 1
         self.atoms.discard(atom)
         pred, args = atom[0], atom[1:]
+        self.pred_version[pred] = self.pred_version.get(pred, 0) + 1
         del self.by_pred[pred][args]
         for i, v in enumerate(args):
             index = self._by_pos[(pred, i)]
@@ -114,6 +117,7 @@ class LiftedEvaluator(Evaluator):
     pending: dict[bool, LiftedState]
     exact_pending = True
     has_off_goal = True
+    facts_are_ids = True
 
     def pending_facts(self, positive: bool, view: View) -> Any:
         return self.pending[positive]
