@@ -60,7 +60,7 @@ def test_validate_names_the_failing_step(
     code, out, _ = run(capsys, "validate", str(MP_DOMAIN), str(prob), str(plan), "--json")
     d = json.loads(out)
     assert code == 1 and d["valid"] is False and d["failing_step"] == 3
-    assert "empty(c-0-2)" in d["reason"]
+    assert "(empty c-0-2)" in d["reason"] and d["validated_by"] == "vgp replay"
 
 
 def test_unsolvable_exits_1(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
@@ -336,3 +336,33 @@ def test_a_bad_number_is_one_line_and_exit_2(
     err = capsys.readouterr().err.strip()
     assert bad.value.code == 2 and len(err.splitlines()) == 1 and "Traceback" not in err
     assert argv[-2] in err
+
+
+def test_validate_by_vgp_imports_no_unified_planning(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """``vgp validate`` replays the plan itself by default (unified-planning stays out of the
+    process); ``--validate up`` asks unified-planning, and both agree, good plan or bad."""
+    import subprocess
+    import sys
+
+    dom, prob = (str(ROOT / "benchmarks/ipc/hanoi" / f) for f in ("domain.pddl", "pfile3.pddl"))
+    good = tmp_path / "good.plan"
+    assert run(capsys, "solve", dom, prob, "-o", str(good))[0] == 0
+    steps = good.read_text().splitlines()
+    bad = write(tmp_path / "bad.plan", "\n".join([steps[0], steps[0], *steps[1:]]) + "\n")
+    code = ("import sys, json; from vgp.cli import main; c = main(sys.argv[1:]); "
+            "print(c, 'unified_planning' in sys.modules)")
+    for plan, exit_code in ((good, "0"), (bad, "1")):
+        verdicts = {}
+        for by, up in (("vgp", False), ("up", True)):
+            proc = subprocess.run(
+                [sys.executable, "-c", code, "validate", dom, prob, str(plan), "--json",
+                 "--validate", by], cwd=ROOT, capture_output=True, text=True, timeout=300)
+            *body, tail = proc.stdout.strip().splitlines()
+            assert tail == f"{exit_code} {up}", proc.stderr
+            d = json.loads(body[-1])
+            assert d["validated_by"] == ("vgp replay" if by == "vgp" else "unified-planning")
+            verdicts[by] = (d["valid"], d["cost"], d["failing_step"])
+        assert verdicts["vgp"] == verdicts["up"]
+        assert verdicts["vgp"][0] is (plan == good)

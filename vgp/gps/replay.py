@@ -4,7 +4,7 @@ the goal, on a plain set of facts (unified-planning's validator takes minutes to
 
 from __future__ import annotations
 
-from vgp.gps.task import Task, substitute
+from vgp.gps.task import Atom, Task, substitute
 from vgp.model.plan import Action
 
 
@@ -26,11 +26,11 @@ def replay(task: Task, plan: list[Action]) -> tuple[bool, int | None, str]:
                 b.get(x, x) == b.get(y, y) for x, y in op.neq):
             return False, None, f"step {n}: {a}: equality precondition fails"
         for p in op.pre:
-            if substitute(p, b) not in state:
-                return False, None, f"step {n}: {a}: precondition {substitute(p, b)} is false"
+            if (fact := substitute(p, b)) not in state:
+                return False, None, f"step {n}: {a}: precondition {_atom(fact)} is false"
         for p in op.neg:
-            if substitute(p, b) in state:
-                return False, None, f"step {n}: {a}: {substitute(p, b)} must be false"
+            if (fact := substitute(p, b)) in state:
+                return False, None, f"step {n}: {a}: {_atom(fact)} must be false"
         cost += task.action_cost(op, b) if task.has_costs else 1
         for p in op.delete:
             state.discard(substitute(p, b))
@@ -38,8 +38,13 @@ def replay(task: Task, plan: list[Action]) -> tuple[bool, int | None, str]:
             state.add(substitute(p, b))
     for g in task.goal:
         if g not in state:
-            return False, None, f"goal {g} is false at the end"
+            return False, None, f"goal {_atom(g)} is false at the end"
     for g in task.goal_neg:
         if g in state:
-            return False, None, f"goal (not {g}) is true at the end"
+            return False, None, f"goal (not {_atom(g)}) is true at the end"
     return True, cost, ""
+
+
+def _atom(fact: Atom) -> str:
+    """A fact as PDDL writes it, for messages: ``(on a b)``."""
+    return f"({' '.join(fact)})"

@@ -37,7 +37,8 @@ from vgp.gps.from_up import UnsupportedProblem
 from vgp.gps.ground import GroundTask
 from vgp.gps.replay import replay
 from vgp.gps.search import SearchResult
-from vgp.gps.task import gc_paused
+from vgp.gps.task import Task, gc_paused
+from vgp.model.plan import Action
 from vgp.planning import budget, lifted
 from vgp.planning.fd import plan_fd
 from vgp.planning.inputs import Problem
@@ -272,17 +273,22 @@ def _validate(problem: Problem, out: Outcome, deadline: float | None = None,
         out.status, out.message = Status.ERROR, verdict.describe()
 
 
-def _replay(problem: Problem, out: Outcome) -> None:
-    ok, cost, why = replay(problem.task, out.plan)
+def replay_verdict(task: Task, plan: list[Action]) -> Verdict:
+    """vgp's replay of ``plan`` on ``task`` as a validator's verdict."""
+    ok, cost, why = replay(task, plan)
     step = re.match(r"step (\d+): (.*)", why)
-    out.verdict = Verdict(ok, cost if ok else None, int(step[1]) if step else None,
-                          step[2] if step else why)
-    out.valid = ok
+    return Verdict(ok, cost if ok else None, int(step[1]) if step else None,
+                   step[2] if step else why)
+
+
+def _replay(problem: Problem, out: Outcome) -> None:
+    out.verdict = replay_verdict(problem.task, out.plan)
+    out.valid = out.verdict.valid
     out.extra["validated_by"] = "vgp replay"
-    if ok:
-        out.cost = cost
+    if out.valid:
+        out.cost = out.verdict.cost
     else:
-        out.status, out.message = Status.ERROR, f"invalid plan: {why}"
+        out.status, out.message = Status.ERROR, out.verdict.describe()
 
 
 def _validation_estimate(problem: Problem, steps: int) -> float:
