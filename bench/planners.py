@@ -39,6 +39,7 @@ class Row:
     time_s: float
     nodes: int | None
     status: str = ""
+    steps: list[str] | None = None  # the plan's lines, where a peer wrote them (pyperplan)
 
 
 def run_pyperplan(domain: Path, problem: Path, time_limit: float) -> Row:
@@ -60,7 +61,8 @@ def run_pyperplan(domain: Path, problem: Path, time_limit: float) -> Row:
         if not soln.exists():
             return Row("ipc", problem.stem, "pyperplan", False, None, elapsed, nodes)
         steps = [ln for ln in soln.read_text().splitlines() if ln.strip().startswith("(")]
-        return Row("ipc", problem.stem, "pyperplan", True, len(steps), elapsed, nodes)
+        return Row("ipc", problem.stem, "pyperplan", True, len(steps), elapsed, nodes,
+                   steps=steps)
 
 
 def run_vgp(suite: str, name: str, problem: Problem, planner: str, time_limit: float) -> Row:

@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import pytest
 
 from tests.conftest import ROOT
+from vgp.gps.ground import ground
 from vgp.planning import PlanOptions, load, plan
 
 IPC = ROOT / "benchmarks" / "ipc"
+# Solved here in full; the other folders (the classical-domains breadth set) are read and
+# grounded below, and planned by bench/ipc_coverage.py against pyperplan.
+SHIPPED = {"blocks", "gripper", "logistics00", "depot", "hanoi", "storage"}
+BREADTH = {"childsnack-sat14-strips", "driverlog", "ferry", "freecell", "hiking-sat14-strips",
+           "logistics98", "miconic", "movie", "mprime", "mystery", "pipesworld-notankage",
+           "rovers", "satellite", "tpp", "tyreworld", "visitall-sat11-strips", "zenotravel"}
 PROBLEMS = sorted(
-    (d.name, p.name) for d in IPC.iterdir() if d.is_dir()
+    (d.name, p.name) for d in IPC.iterdir() if d.is_dir() and d.name in SHIPPED
     for p in d.glob("*.pddl") if p.name != "domain.pddl"
 )
 
@@ -33,6 +38,21 @@ def test_ipc_problem_solves_and_validates(domain: str, problem: str) -> None:
 
 
 def test_subset_is_complete() -> None:
-    assert {d for d, _ in PROBLEMS} == {"blocks", "gripper", "logistics00", "depot", "hanoi",
-                                        "storage"}
-    assert Path(IPC / "README.md").exists()
+    assert {d for d, _ in PROBLEMS} == SHIPPED
+    assert {d.name for d in IPC.iterdir() if d.is_dir()} == SHIPPED | BREADTH
+    readme = (IPC / "README.md").read_text(encoding="utf-8")
+    for name in BREADTH:  # each copied folder is attributed, with 6+ problems
+        assert f"`{name}/`" in readme
+        assert len([p for p in (IPC / name).glob("*.pddl") if p.name != "domain.pddl"]) >= 6
+
+
+@pytest.mark.parametrize("domain", sorted(BREADTH))
+def test_breadth_domain_reads_and_grounds(domain: str) -> None:
+    """vgp's reader takes the domain and its first problem, and grounding leaves every goal
+    fact reachable (true at the start or added by a ground action)."""
+    d = IPC / domain
+    first = min((p for p in d.glob("*.pddl") if p.name != "domain.pddl"), key=lambda p: p.name)
+    problem = load([str(d / "domain.pddl"), str(first)])
+    gt = ground(problem.task)
+    assert gt.actions and gt.goal
+    assert all(f in gt.init or gt.achievers.get(f) for f in gt.goal)

@@ -6,6 +6,7 @@ located refusals of what lies outside the subset, and no unified-planning on the
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -24,8 +25,13 @@ from vgp.pddl import parse_domain, parse_problem
 
 ROOT = Path(__file__).resolve().parents[1]
 IPC = ROOT / "benchmarks" / "ipc"
-PAIRS = [(d, p) for d in sorted(IPC.glob("*/domain.pddl")) if d.parent.name != "storage"
-         for p in sorted(d.parent.glob("*.pddl"))[:3] if p.name != "domain.pddl"]
+SHIPPED = {"blocks", "depot", "gripper", "hanoi", "logistics00"}  # storage: (either ...)
+# The shipped domains on three problems, the classical-domains breadth set on one each
+# (unified-planning refuses tyreworld, whose actions name problem objects)
+PAIRS = [(d, p) for d in sorted(IPC.glob("*/domain.pddl"))
+         if d.parent.name not in ("storage", "tyreworld")
+         for p in sorted(d.parent.glob("*.pddl"))[:3 if d.parent.name in SHIPPED else 2]
+         if p.name != "domain.pddl"]
 PAIRS += [(ROOT / "domains/mixed_pieces.pddl", ROOT / "tests/data/fuzz/tiny.pddl"),
           (ROOT / "domains/port.pddl", ROOT / "tests/data/fuzz/port_tiny.pddl")]
 
@@ -152,3 +158,33 @@ def test_solve_imports_no_unified_planning(inputs: list[str]) -> None:
         assert code_ == "0" and has_up == str(up)
         assert has_numpy == str(up)  # unified-planning brings numpy; vgp's path does not
         assert has_yaml == str(inputs[0].endswith(".yaml"))
+
+
+TYRES = """(define (domain t) (:requirements :strips :typing) (:types tool hub)
+  (:predicates (have ?x - tool) (loose ?h - hub) (tight ?h - hub))
+  (:action loosen :parameters (?h - hub)
+    :precondition (and (have wrench) (tight ?h)) :effect (and (loose ?h) (not (tight ?h)))))"""
+
+
+@pytest.mark.parametrize(("objects", "error"), [
+    ("wrench - tool h - hub", None),
+    ("h - hub", "not a parameter, a constant of the domain or an object of the problem ("),
+    ("wrench h - hub", "or an object of the problem of type 'tool' ("),
+])
+def test_an_action_may_name_an_object_of_the_problem(tmp_path: Path, objects: str,
+                                                     error: str | None) -> None:
+    """Tyreworld's actions name `wrench`, declared by each problem, not as a constant: read
+    where the problem declares it with a fitting type, else refused at the name in the
+    domain."""
+    d = write(tmp_path / "d.pddl", TYRES)
+    init = "(tight h)" if error else "(have wrench) (tight h)"
+    p = write(tmp_path / "p.pddl", f"(define (problem p) (:domain t) (:objects {objects}) "
+              f"(:init {init}) (:goal (loose h)))")
+    if error is None:
+        task = load_pddl(d, p)
+        assert replay(task, [Action("loosen", ("h",))]) == (True, 1, "")
+        assert replay(task, [Action("loosen", ("h",)), Action("loosen", ("h",))])[0] is False
+        return
+    with pytest.raises(InputError, match=re.escape(error)) as got:
+        load_pddl(d, p)
+    assert (got.value.path, got.value.line, got.value.col) == (str(d), 4, 30)

@@ -31,6 +31,9 @@ from vgp.errors import InputError
 OUTSIDE_SUBSET = "outside the PDDL subset vgp plans"
 
 TypeRef = str | tuple[str, ...]  # a type name, or the members of an (either ...)
+# The type term_type gives a name of an action that the problem must declare as an object
+# (no type is called so: names have no parentheses)
+PROBLEM_NAME = "(an object of the problem)"
 Pattern = tuple[str, ...]  # (predicate, term, ...); variables start with '?'
 
 
@@ -86,6 +89,10 @@ class Domain:
     functions: dict[str, tuple[TypeRef, ...]]
     actions: list[ActionSchema]
     eithers: dict[str, tuple[str, ...]] = field(default_factory=dict)  # fresh predicate -> types
+    # Names an action uses that are neither its parameters nor constants (tyreworld's
+    # `wrench`): objects the problem must declare, checked there. (name node, the type the
+    # atom wants there, where)
+    problem_names: list[tuple[Node, TypeRef, str]] = field(default_factory=list)
 
     @property
     def increases_cost(self) -> bool:
@@ -445,8 +452,7 @@ class _DomainReader(_Reader):
         if name not in self.d.constants:
             if self.in_problem:
                 raise self.error(node, f"undeclared object '{name}' in {what}")
-            raise self.error(node, f"'{name}' is not valid here: not a parameter or a "
-                             f"constant of the domain ({what})")
+            return PROBLEM_NAME  # a problem's object, as IPC domains use them (tyreworld)
         return self.d.constants[name]
 
     def pattern(self, node: Node, scope: dict[str, TypeRef], what: str,
@@ -474,7 +480,9 @@ class _DomainReader(_Reader):
         terms = []
         for a, w in zip(args, want, strict=True):
             t = self.term_type(a, scope, what)
-            if not any(self.d.fits(m, w) for m in (t if isinstance(t, tuple) else (t,))):
+            if t == PROBLEM_NAME:
+                self.d.problem_names.append((a, w, what))
+            elif not any(self.d.fits(m, w) for m in (t if isinstance(t, tuple) else (t,))):
                 raise self.error(a, f"an argument's type does not fit in '{_short(node)}': "
                                  f"'{a.text}' is {_type_text(t)}, '{name}' takes "
                                  f"{_type_text(w)} there")
@@ -512,7 +520,8 @@ class _Conditions:
                                    f"{len(node.kids) - 1}")
             pair = (node.kids[1].text, node.kids[2].text)
             for k in node.kids[1:]:
-                self.r.term_type(k, self.scope, self.what)
+                if self.r.term_type(k, self.scope, self.what) == PROBLEM_NAME:
+                    self.r.d.problem_names.append((k, "object", self.what))
             (self.eq if positive else self.neq).append(pair)
         elif head in _UNSUPPORTED or head in ("and", "not"):
             raise self.r.error(node, f"'{_short(node)}' is {OUTSIDE_SUBSET} "
@@ -589,6 +598,7 @@ class _ProblemReader(_Reader):
     def read(self, text: str) -> ProblemFile:
         top, unclosed = parse_sexp(text, self.path)
         name, sections = self.define(top, "problem")
+        self.domain_path = self.dr.path
         self.dr.path = self.path  # its term and atom checks now blame this file
         self.dr.in_problem = True
         objects = dict(self.d.constants)
@@ -612,6 +622,12 @@ class _ProblemReader(_Reader):
                     raise self.error(n, f"object '{n.text}' is declared twice, of types "
                                      f"'{objects[n.text]}' and '{t_name}'")
                 objects[n.text] = t_name
+        for n, want, what in self.d.problem_names:
+            if n.text not in objects or not self.d.fits(objects[n.text], want):
+                raise self.dr_error(n, f"'{n.text}' is not valid here: not a parameter, a "
+                                    "constant of the domain or an object of the problem"
+                                    + (f" of type {_type_text(want)}" if n.text in objects
+                                       else "") + f" ({what})")
         self.constants = self.d.constants
         self.d.constants = objects  # terms of the problem: its objects and the constants
         try:
@@ -640,6 +656,10 @@ class _ProblemReader(_Reader):
         if unclosed is not None:
             raise unclosed
         return p
+
+    def dr_error(self, node: Node, message: str) -> InputError:
+        """An error at a node of the domain file."""
+        return InputError(message, self.domain_path, node.line, node.col)
 
     def init_fact(self, fact: Node, p: ProblemFile) -> None:
         if fact.head == "=":
