@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -116,24 +116,50 @@ def _builder(pred: str, slots: tuple[Slot, ...]) -> Callable[[tuple[str, ...]], 
     return lambda args: (pred, *(args[i] if i >= 0 else c for i, c in slots))
 
 
+_Step = tuple[str, int, Slot, list[tuple[int, Slot]], list[tuple[int, int]],
+              list[tuple[Slot, Slot, bool]]]
+
+
+@dataclass
+class _Plan:
+    """A join order compiled: its steps, the parameters no precondition binds (enumerated
+    over their type) with the (in)equalities each makes decidable, and those of constants."""
+
+    steps: list[_Step]
+    free: list[int]
+    free_checks: list[list[tuple[Slot, Slot, bool]]]
+    unchecked: list[tuple[Slot, Slot, bool]]
+
+
 class _Op:
     """One operator compiled for the join: parameters by index, join order and checks fixed."""
 
-    def __init__(self, task: Task, op: Operator, statics: frozenset[str]) -> None:
+    def __init__(self, task: Task, op: Operator, statics: frozenset[str],
+                 sizes: Mapping[str, int]) -> None:
         self.op = op
         self.n = len(op.params)
         vi = {v: i for i, (v, _) in enumerate(op.params)}
         self.typed = [frozenset(task.objects_of(t)) for _, t in op.params]
         self.sorted_typed = [sorted(t) for t in self.typed]
-        pres = _order(op.pre, statics)
+        self.vi = vi
+        pairs = [(a, b, False) for a, b in op.neq] + [(a, b, True) for a, b in op.eq]
+        self.slot_pairs = [(self._slot(a, vi), self._slot(b, vi), same) for a, b, same in pairs]
+        self.statics, self.sizes = statics, sizes
+        self.plan = self._compile(_order(op.pre, statics, sizes))
+        # Join plans that start at one fluent precondition, matched against its predicate's
+        # new facts only (semi-naive re-joins), built when first needed
+        self.delta_plans: dict[int, _Plan] = {}
+        self.fluent_pres = [(j, p[0]) for j, p in enumerate(op.pre) if p[0] not in statics]
+        self.static_neg = [_builder(n[0], _slots(n, vi)) for n in op.neg if n[0] in statics]
+        self.adds = [_builder(p[0], _slots(p, vi)) for p in op.add]
+
+    def _compile(self, pres: list[Pattern]) -> _Plan:
+        vi = self.vi
         bound: set[int] = set()
         # Per join step: predicate, a (position, constant-or-bound-parameter) key to look up,
         # the other checks, the parameters it binds, and the (in)equalities then decidable.
-        self.steps: list[tuple[str, int, Slot, list[tuple[int, Slot]], list[tuple[int, int]],
-                               list[tuple[Slot, Slot, bool]]]] = []
-        pairs = [(a, b, False) for a, b in op.neq] + [(a, b, True) for a, b in op.eq]
-        slot_pairs = [(self._slot(a, vi), self._slot(b, vi), same) for a, b, same in pairs]
-        pending = list(slot_pairs)
+        steps: list[_Step] = []
+        pending = list(self.slot_pairs)
         for pat in pres:
             slots = _slots(pat, vi)
             key_pos, key = -1, (-1, "")
@@ -152,18 +178,25 @@ class _Op:
             bound |= newly
             ready = [pr for pr in pending if self._decidable(pr, bound)]
             pending = [pr for pr in pending if pr not in ready]
-            self.steps.append((pat[0], key_pos, key, checks, binds, ready))
-        self.free = [i for i in range(self.n) if i not in bound]
-        self.free_checks: list[list[tuple[Slot, Slot, bool]]] = []
-        for i in self.free:
+            steps.append((pat[0], key_pos, key, checks, binds, ready))
+        free = [i for i in range(self.n) if i not in bound]
+        free_checks: list[list[tuple[Slot, Slot, bool]]] = []
+        for i in free:
             bound.add(i)
             ready = [pr for pr in pending if self._decidable(pr, bound)]
             pending = [pr for pr in pending if pr not in ready]
-            self.free_checks.append(ready)
-        self.unchecked = pending  # constants only: decided once, for every binding
-        self.static_neg = [_builder(n[0], _slots(n, vi)) for n in op.neg if n[0] in statics]
-        self.preds = {p[0] for p in op.pre}
-        self.adds = [_builder(p[0], _slots(p, vi)) for p in op.add]
+            free_checks.append(ready)
+        # pending: constants only, decided once for every binding
+        return _Plan(steps, free, free_checks, pending)
+
+    def delta_plan(self, j: int) -> _Plan:
+        """The join plan whose first step is precondition ``j``."""
+        got = self.delta_plans.get(j)
+        if got is None:
+            pre = self.op.pre
+            rest = _order(pre[:j] + pre[j + 1:], self.statics, self.sizes, first=pre[j])
+            got = self.delta_plans[j] = self._compile(rest)
+        return got
 
     @staticmethod
     def _slot(t: str, vi: dict[str, int]) -> Slot:
@@ -173,9 +206,13 @@ class _Op:
     def _decidable(pr: tuple[Slot, Slot, bool], bound: set[int]) -> bool:
         return all(sl[0] < 0 or sl[0] in bound for sl in pr[:2])
 
-    def bindings(self, index: dict[str, _Index]) -> Iterator[tuple[str, ...]]:
+    def bindings(self, index: dict[str, _Index], plan: _Plan | None = None,
+                 first: Sequence[tuple[str, ...]] | None = None) -> Iterator[tuple[str, ...]]:
+        """The argument tuples that satisfy the static and reached preconditions; with
+        ``first``, those whose first step (of ``plan``) matches one of these facts."""
+        plan = plan or self.plan
         vals: list[str] = [""] * self.n
-        steps, nsteps = self.steps, len(self.steps)
+        steps, nsteps = plan.steps, len(plan.steps)
         typed = self.typed
 
         def val(sl: Slot) -> str:
@@ -188,7 +225,7 @@ class _Op:
                     return (vals[a[0]] == vals[b[0]]) == same
             return all((val(a) == val(b)) == same for a, b, same in pairs)
 
-        if not ok(self.unchecked):
+        if not ok(plan.unchecked):
             return
 
         def rec(k: int) -> Iterator[tuple[str, ...]]:
@@ -199,7 +236,11 @@ class _Op:
             idx = index.get(pred)
             if idx is None:
                 return
-            cands = idx.all if key_pos < 0 else idx.by_pos.get((key_pos, val(key)), ())
+            cands: Sequence[tuple[str, ...]]
+            if k == 0 and first is not None:  # nothing bound yet: a key is a constant
+                cands = first if key_pos < 0 else [a for a in first if a[key_pos] == key[1]]
+            else:
+                cands = idx.all if key_pos < 0 else idx.by_pos.get((key_pos, val(key)), ())
             for args in cands:
                 good = True
                 for pos, i in binds:
@@ -216,7 +257,7 @@ class _Op:
                     continue
                 yield from rec(k + 1)
 
-        free_vars, free_checks, sorted_typed = self.free, self.free_checks, self.sorted_typed
+        free_vars, free_checks, sorted_typed = plan.free, plan.free_checks, self.sorted_typed
         nfree = len(free_vars)
 
         def free(j: int) -> Iterator[tuple[str, ...]]:
@@ -232,21 +273,42 @@ class _Op:
         yield from rec(0)
 
 
-def _order(pres: tuple[Pattern, ...], statics: frozenset[str]) -> list[Pattern]:
-    """Greedy join order: statics first, then the pattern sharing most bound variables."""
+def _order(pres: tuple[Pattern, ...], statics: frozenset[str],
+           sizes: Mapping[str, int], first: Pattern | None = None) -> list[Pattern]:
+    """Greedy join order: a pattern whose variables are all bound (a lookup that filters)
+    first, then one that extends the bound variables (statics, then fewest new ones), and a
+    pattern with no bound variable (a cross product) only when nothing connects: ordering
+    statics first regardless made Mystery's 5-parameter actions a product of unrelated unary
+    facts (73 s to ground prob06). A new component starts at the smallest relation in the
+    initial state (``sizes``)."""
     remaining = list(pres)
-    bound: set[str] = set()
-    out: list[Pattern] = []
+    out: list[Pattern] = [] if first is None else [first]
+    bound: set[str] = {t for p in out for t in p[1:] if is_var(t)}
     while remaining:
-        def score(p: Pattern) -> tuple[int, int, int]:
-            vs = [t for t in p[1:] if is_var(t)]
-            return (0 if p[0] in statics else 1, -sum(v in bound for v in vs), len(vs))
+        def score(p: Pattern) -> tuple[int, int, int, int]:
+            vs = {t for t in p[1:] if is_var(t)}
+            new = len(vs - bound)
+            kind = 0 if new == 0 else 1 if vs & bound else 2
+            return (kind, 0 if p[0] in statics else 1, new, sizes.get(p[0], 0))
 
         best = min(remaining, key=score)
         remaining.remove(best)
         out.append(best)
         bound.update(t for t in best[1:] if is_var(t))
     return out
+
+
+def _joins(cop: _Op, index: dict[str, _Index], before: dict[str, int] | None,
+           now: dict[str, int]) -> Iterator[tuple[str, ...]]:
+    """The operator's bindings: all at its first join, then those that use a fact new since
+    ``before`` (index sizes then; repeats are left to the caller)."""
+    if before is None:
+        yield from cop.bindings(index)
+        return
+    for j, pred in cop.fluent_pres:
+        if now[pred] > before[pred]:
+            delta = index[pred].all[before[pred]:now[pred]]
+            yield from cop.bindings(index, cop.delta_plan(j), delta)
 
 
 _CHUNK = 20_000  # actions built at a time, a column per pattern
@@ -264,25 +326,29 @@ def _ground(task: Task, max_actions: int, deadline: float | None) -> GroundTask:
     for a in task.init:
         index.setdefault(a[0], _Index()).add(a[1:])
     static_facts = {a for a in task.init if a[0] in statics}
-    ops = [_Op(task, op, statics) for op in task.operators]
+    sizes = {pred: len(idx.all) for pred, idx in index.items()}
+    ops = [_Op(task, op, statics, sizes) for op in task.operators]
     grounded: dict[tuple[str, tuple[str, ...]], _Op] = {}
     # An operator is joined again only when a predicate it needs has new facts.
-    version: dict[str, int] = {}
-    seen_at: list[int] = [-1] * len(ops)
-    clock = 0
+    # Semi-naive: a re-join matches one precondition against the facts its predicate gained
+    # since the operator's last join (the rest against all): a binding that holds now and
+    # did not then uses one of them. (Joining everything again, round after round, took
+    # Visitall 11 s: a round per step of the robot's reach.)
+    seen: list[dict[str, int] | None] = [None] * len(ops)
     changed = True
     while changed:
         changed = False
         for k, cop in enumerate(ops):
-            last = max((version.get(p, 0) for p in cop.preds), default=0)
-            if seen_at[k] >= last:
+            sizes_now = {p: len(index[p].all) if p in index else 0 for _, p in cop.fluent_pres}
+            before = seen[k]
+            if before is not None and all(before[p] == n for p, n in sizes_now.items()):
                 continue
-            seen_at[k] = clock
+            seen[k] = sizes_now
             name = cop.op.name
             adds = cop.adds
             new_facts: list[Atom] = []
             static_neg = cop.static_neg
-            for args in cop.bindings(index):
+            for args in _joins(cop, index, before, sizes_now):
                 key = (name, args)
                 if key in grounded:
                     continue
@@ -295,8 +361,6 @@ def _ground(task: Task, max_actions: int, deadline: float | None) -> GroundTask:
                     new_facts.append(b(args))
             for f in new_facts:
                 if index.setdefault(f[0], _Index()).add(f[1:]):
-                    clock += 1
-                    version[f[0]] = clock
                     changed = True
             if deadline is not None and time.monotonic() > deadline:
                 raise TimeoutError("grounding")
