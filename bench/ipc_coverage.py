@@ -103,8 +103,14 @@ def main() -> None:
     ap.add_argument("--domains", help="comma-separated folders of benchmarks/ipc (default all)")
     ap.add_argument("--max-per-domain", type=int, default=None,
                     help="the first N problems of each domain (default all)")
+    ap.add_argument("--summarise", metavar="LOG",
+                    help="only print the summary of the rows of an earlier run's output "
+                    "(a run stopped before the end: the domains it finished)")
     args = ap.parse_args()
     limit = args.time_limit
+    if args.summarise:
+        summarise(rows_of(Path(args.summarise), limit), limit)
+        return
     rows: dict[str, list[tuple[Run, Run]]] = {}
     print(f"{'problem':44} {'vgp':>7} {'len':>4} {'pyperplan':>9} {'len':>4}  note")
     for dom_name, domain, problem in problems(
@@ -122,6 +128,22 @@ def main() -> None:
         print(f"{dom_name + '/' + problem.stem:44} {_cell(vgp):>7} {_len(vgp):>4} "
               f"{_cell(peer):>9} {_len(peer):>4}  {notes}", flush=True)
     summarise(rows, limit)
+
+
+def rows_of(log: Path, limit: float) -> dict[str, list[tuple[Run, Run]]]:
+    """The rows a run printed (time or '-', length or '-' for each planner); a domain whose
+    last problem is not there is dropped: its median would be of a part."""
+    rows: dict[str, list[tuple[Run, Run]]] = {}
+    for line in log.read_text(encoding="utf-8").splitlines():
+        cells = line.split()
+        if len(cells) < 5 or "/" not in cells[0] or line.startswith("problem"):
+            continue
+        runs = [Run(t != "-", float(t) if t != "-" else limit, None if n == "-" else int(n))
+                for t, n in (cells[1:3], cells[3:5])]
+        rows.setdefault(cells[0].split("/", 1)[0], []).append((runs[0], runs[1]))
+    done = {d for d, pairs in rows.items()
+            if len(pairs) == len(problems([d], None))}
+    return {d: pairs for d, pairs in rows.items() if d in done}
 
 
 def _cell(r: Run) -> str:
