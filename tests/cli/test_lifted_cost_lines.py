@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import re
 import sys
 
 import pytest
@@ -36,7 +37,9 @@ def test_port_anytime_prints_cost_lines_on_a_terminal(
     assert len(found) >= 2, err  # the first plan's cost, then a cheaper one from the search
     times, costs = zip(*found, strict=True)
     assert list(times) == sorted(times) and all(a > b for a, b in itertools.pairwise(costs))
-    assert out.splitlines()[-1] == f"; cost = {costs[-1]}"
+    # the last line is the plan's cost, with its lower bound where one is known
+    assert re.fullmatch(rf"; cost = {costs[-1]:g}( \(lower bound \d+, gap [\d.]+%\))?",
+                        out.splitlines()[-1])
     assert main([*ARGV, "--json"]) == 0
     out, err = _err(capsys)
     assert not COST.search(err) and json.loads(out)["cost"] == costs[-1]

@@ -53,7 +53,9 @@ def test_anytime_on_a_terminal_prints_fd_style_cost_lines(
     assert len(found) >= 2, err  # the first plan's cost, then at least one better
     times, costs = zip(*found, strict=True)
     assert list(times) == sorted(times) and all(a > b for a, b in itertools.pairwise(costs))
-    assert out.splitlines()[-1] == f"; cost = {costs[-1]}"  # the last line is the plan's cost
+    # the last line is the plan's cost, with its lower bound where one is known
+    assert re.fullmatch(rf"; cost = {costs[-1]:g}( \(lower bound \d+, gap [\d.]+%\))?",
+                        out.splitlines()[-1])
     assert not COST.search(_anytime(capsys, "--json")[1])
     _, quiet = _anytime(capsys, "--quiet")
     assert quiet == ""  # neither lines nor the summary
