@@ -51,13 +51,19 @@ def wide(problem: Problem, rules: RuleSet | None, strategy: str, width: int,
     return out
 
 
-def start_bound(problem: Problem, rules: RuleSet) -> float | None:
-    """The rule file's ``(:lower-bound E)`` on the start state (None: none declared)."""
+def start_bound(problem: Problem, rules: RuleSet, deadline: float | None = None
+                ) -> float | None:
+    """The rule file's ``(:lower-bound E)`` on the start state (None: none declared, or the
+    planner's set-up would pass ``deadline``)."""
     from vgp.rules.lifted import LiftedPlanner
+    from vgp.rules.lifted.state import OutOfTime
 
     if rules.lower_bound is None:
         return None
-    lp = LiftedPlanner(problem.task, rules)
+    try:
+        lp = LiftedPlanner(problem.task, rules, deadline)
+    except OutOfTime:
+        return None
     try:
         assert lp.lower_bound is not None
         return lp.estimate(lp.lower_bound)

@@ -180,7 +180,7 @@ def _bound(problem: Problem, found: _Found, rules: RuleSet | None, session: Plan
     if "lower_bound" in found.outcome.extra:  # the search had it: the rules' on the start
         bounds.append(found.outcome.extra["lower_bound"])
     elif rules is not None and rules.lower_bound is not None:
-        b = lifted.start_bound(problem, rules)
+        b = lifted.start_bound(problem, rules, deadline)
         if b is not None:
             bounds.append(b)
     gt = found.grounded
