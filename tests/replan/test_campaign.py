@@ -94,6 +94,16 @@ def test_ray_campaign_equals_sequential(capsys: pytest.CaptureFixture[str]) -> N
     assert run_tasks(abs, [-3, 1, -2], 2) == [3, 1, 2]  # in order, not by completion
 
 
+def test_ray_workers_run_at_the_campaigns_priority() -> None:
+    """Ray's default (nice 15) starved the tasks beside any other load: 100x slower, and a
+    port's 10 s planner clock bound in a replicate that plans in 0.2 s."""
+    pytest.importorskip("ray")
+    import os
+
+    # a lambda: Ray ships it by value (a test module's function cannot be imported there)
+    assert run_tasks(lambda _: __import__("os").nice(0), [0, 1], 2) == [os.nice(0)] * 2
+
+
 def test_without_ray_parallel_is_one_line(monkeypatch: pytest.MonkeyPatch,
                                           capsys: pytest.CaptureFixture[str]) -> None:
     monkeypatch.setitem(sys.modules, "ray", None)  # as if not installed

@@ -58,6 +58,10 @@ def _on_ray(fn: Callable[[A], R], args_list: Sequence[A], workers: int, address:
     import os
 
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # nothing sent from a campaign
+    # Ray runs its workers at nice 15 by default: beside any other load they starved (100x
+    # slower under two busy processes), and planner clocks that never bind at nice 0 did.
+    # A local Ray started here is the campaign itself: its workers run at our priority.
+    os.environ.setdefault("RAY_worker_niceness", str(os.nice(0)))
     import ray
 
     started_here = not ray.is_initialized()
