@@ -13,6 +13,7 @@ import pytest
 
 from tests.conftest import ROOT, write
 from vgp.cli import main
+from vgp.errors import InputError
 from vgp.model.mixed_pieces import CellDistances
 from vgp.model.problem import _fact
 from vgp.pddl import parse_problem
@@ -301,3 +302,18 @@ def test_exit_at_clock_stops_a_command_where_its_clock_would_start(tmp_path: Pat
                          env={**os.environ, budget.EXIT_AT_CLOCK: "1"})
     assert (out.returncode, out.stdout, out.stderr) == (0, "", "")
     assert not db.exists()  # nothing of the run's own work was done
+
+
+def test_a_board_whose_blocks_cannot_be_set_up_in_the_limit_is_refused(tmp_path: Path) -> None:
+    """A 200x200 board with 10,000 blocks: its cells alone fit a 1 s estimate, its blocks'
+    set-up (the lifted planner's indexes) does not; an empty one of that size still loads."""
+    from vgp.model.mixed_pieces import generate
+
+    sc = generate(200, 200, 10_000, 12, seed=1)
+    what, seconds, _ = budget.scenario_size(sc)
+    assert what == "a 200x200 board has 40,000 cells and 10,000 blocks"
+    assert seconds == pytest.approx(40_000 * budget.BOARD_CELL_S + 10_000 * budget.BOARD_BLOCK_S)
+    with pytest.raises(InputError, match=r"10,000 blocks: it needs about 1.3 s to load; the "
+                                         r"time limit is 1 s"):
+        budget.check_scenario(sc, 1.0)
+    budget.check_scenario(sc, 10.0)

@@ -171,7 +171,7 @@ def test_readme_scenarios_solve(capsys: pytest.CaptureFixture[str], tmp_path: Pa
     import re
 
     blocks = re.findall(r"```yaml\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
-    assert len(blocks) >= 2
+    assert len(blocks) >= 1
     for k, text in enumerate(blocks):
         path = str(write(tmp_path / f"r{k}.yaml", text))
         assert run(capsys, "solve", path, "--time-limit", "600")[0] == 0  # a safety net

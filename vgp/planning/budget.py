@@ -32,6 +32,9 @@ PORT_ENTRY_BYTES = 250  # a dict entry, its key tuples and its value
 # A board loads, becomes a task and is sized in time linear in its cells.
 BOARD_CELL_S = 2e-5
 BOARD_CELL_BYTES = 2000  # the cell's facts, names, distance offsets and indexes
+# ... and the planner's set-up in time linear in its blocks: their facts built and indexed (a
+# 200x200 board's 10,000 blocks: 0.7 s quiet, of which the lifted planner's indexes 0.5 s).
+BOARD_BLOCK_S = 5e-5
 # vgp's PDDL reader: seconds per byte of PDDL text (domains/port.pddl, 10.6 kB: 30-45 ms on a
 # loaded machine; unified-planning's took 0.5-1.5 s); vgp's rule reader per byte of rules,
 # uncached (port.rules, 16.9 kB: 0.35-0.48 s loaded; from the cache 20 ms).
@@ -101,8 +104,10 @@ def scenario_size(sc: Scenario) -> tuple[str, float, float]:
                 entries * PORT_ENTRY_S, entries * PORT_ENTRY_BYTES)
     if boards is not None and isinstance(sc, boards.MixedPiecesScenario):
         cells = sc.rows * sc.cols
-        return (f"a {sc.rows}x{sc.cols} board has {cells:,} cells", cells * BOARD_CELL_S,
-                cells * BOARD_CELL_BYTES)
+        blocks = sum(x is not None for row in sc.initial for x in row)
+        with_blocks = f" and {blocks:,} blocks" if blocks else ""
+        return (f"a {sc.rows}x{sc.cols} board has {cells:,} cells{with_blocks}",
+                cells * BOARD_CELL_S + blocks * BOARD_BLOCK_S, cells * BOARD_CELL_BYTES)
     return ("the scenario", 0.0, 0.0)
 
 
